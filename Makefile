@@ -1,0 +1,159 @@
+# vgfc: vision-guided force control. One non-recursive Makefile.
+#
+#   make                  build build/$(BOARD)/vgfc (BOARD=sim by default) and the host tools
+#   make BOARD=irb2000    build the real cell's firmware
+#   make test             install what is missing, build, run every test tier
+#   make run              install what is missing, build, run the thesis experiment on the sim cell
+#   make bench            build and run build/bench/vgfc-bench (Google Benchmark flags pass via BENCH_ARGS)
+#   make deps             install the Debian packages the project needs
+#   make clean            remove build/
+#
+# Boards are discovered from board/*/board.mk: adding a board is adding a folder.
+# Layout of the outputs:
+#   build/obj/...            release objects (src, hal, board, tools), shared by every board
+#   build/lib/libvgfc.a      the controller (src/), hardware-free
+#   build/<board>/vgfc       the firmware of one board
+#   build/tools/vgfc-*       host tools
+#   build/test/...           test-flavour objects and test binaries (VGFC_TEST_BUILD)
+#   build/bench/vgfc-bench   the benchmarks
+
+BOARD ?= sim
+BOARDS := $(sort $(patsubst board/%/board.mk,%,$(wildcard board/*/board.mk)))
+ifeq ($(filter $(BOARD),$(BOARDS)),)
+$(error BOARD=$(BOARD) is not a board folder; the boards are: $(BOARDS))
+endif
+
+NPROC := $(shell nproc 2>/dev/null || echo 2)
+CXX := g++
+CLANGXX := clang++
+
+# Our code is warning-free; Eigen, OpenCV and the rest come in as system headers.
+# GCC 12's -Wmaybe-uninitialized reports Eigen's fixed-size decompositions inlined into our code
+# (a known false positive that -isystem cannot silence), so that one check is off.
+WARN := -Wall -Wextra -Wpedantic -Wshadow -Werror -Wno-maybe-uninitialized
+SYSINC := -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
+CPPFLAGS_ALL := -Isrc -I. $(SYSINC)
+CXXFLAGS_ALL := -std=c++20 -O2 -g -fno-omit-frame-pointer $(WARN) -MMD -MP
+RELEASE_FLAGS := -DNDEBUG -DEIGEN_NO_DEBUG
+TEST_FLAGS := -DVGFC_TEST_BUILD -DEIGEN_RUNTIME_NO_MALLOC
+
+OPENCV_LIBS := -lopencv_calib3d -lopencv_imgproc -lopencv_imgcodecs -lopencv_core
+LDLIBS_ALL := -lpthread
+
+# ---- source sets --------------------------------------------------------------------------
+# src/: every module; the entry point and the heap guard are linked explicitly.
+ENTRY_SRC := src/firmware/main.cpp
+HEAP_SRC := src/base/heap_guard.cpp
+CORE_SRCS := $(filter-out $(ENTRY_SRC) $(HEAP_SRC),$(wildcard src/*/*.cpp))
+HAL_PARTS := $(sort $(notdir $(patsubst %/,%,$(dir $(wildcard hal/*/*.cpp)))))
+hal_srcs = $(wildcard $(addprefix hal/,$(addsuffix /*.cpp,$(1))))
+
+# Each board.mk sets BOARD_HAL (the hal/ folders it uses) and may set BOARD_LDLIBS.
+BOARD_HAL :=
+BOARD_LDLIBS :=
+include board/$(BOARD)/board.mk
+BOARD_SRCS := $(wildcard board/$(BOARD)/*.cpp) $(call hal_srcs,null $(BOARD_HAL))
+
+TOOL_NAMES := $(sort $(notdir $(patsubst %/,%,$(dir $(wildcard tools/*/main.cpp)))))
+TOOL_BINS := $(addprefix build/tools/vgfc-,$(TOOL_NAMES))
+UNIT_SRCS := $(wildcard tests/unit/test_*.cpp)
+INTEG_SRCS := $(wildcard tests/integration/test_*.cpp)
+BENCH_SRCS := $(wildcard tests/bench/*.cpp)
+TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp)
+
+obj = $(patsubst %.cpp,build/obj/%.o,$(1))
+tobj = $(patsubst %.cpp,build/test/obj/%.o,$(1))
+
+CORE_LIB := build/lib/libvgfc.a
+HOSTHAL_LIB := build/lib/libvgfc-hal.a
+TEST_LIB := build/test/libvgfc-test.a
+FIRMWARE := build/$(BOARD)/vgfc
+UNIT_BINS := $(patsubst tests/unit/%.cpp,build/test/unit/%,$(UNIT_SRCS))
+INTEG_BINS := $(patsubst tests/integration/%.cpp,build/test/integration/%,$(INTEG_SRCS))
+BENCH_BIN := build/bench/vgfc-bench
+
+.PHONY: all firmware tools tests bench bench-build test test-build run deps clean boards
+.DEFAULT_GOAL := all
+
+all: firmware tools
+firmware: $(FIRMWARE)
+tools: $(TOOL_BINS)
+boards:
+	@echo $(BOARDS)
+
+# ---- release objects ----------------------------------------------------------------------
+build/obj/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS_ALL) $(RELEASE_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
+
+$(CORE_LIB): $(call obj,$(CORE_SRCS))
+	@mkdir -p $(@D)
+	@rm -f $@
+	ar rcs $@ $^
+
+# Every host-buildable HAL part, for the tools and the benchmarks.
+$(HOSTHAL_LIB): $(call obj,$(call hal_srcs,$(HAL_PARTS)))
+	@mkdir -p $(@D)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(FIRMWARE): board/$(BOARD)/board.mk $(call obj,$(ENTRY_SRC) $(HEAP_SRC) $(BOARD_SRCS)) $(CORE_LIB)
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $(call obj,$(ENTRY_SRC) $(HEAP_SRC) $(BOARD_SRCS)) $(CORE_LIB) $(BOARD_LDLIBS) $(LDLIBS_ALL)
+
+# A tool is tools/<name>/*.cpp; it may use the controller library, the host HAL and OpenCV.
+.SECONDEXPANSION:
+build/tools/vgfc-%: $$(call obj,$$(wildcard tools/$$*/*.cpp)) $(CORE_LIB) $(HOSTHAL_LIB)
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed $(OPENCV_LIBS) $(LDLIBS_ALL)
+
+# ---- test objects and binaries ------------------------------------------------------------
+build/test/obj/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS_ALL) -Itests $(TEST_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
+
+$(TEST_LIB): $(call tobj,$(CORE_SRCS) $(call hal_srcs,$(HAL_PARTS)) $(TEST_SUPPORT_SRCS))
+	@mkdir -p $(@D)
+	@rm -f $@
+	ar rcs $@ $^
+
+TEST_LDLIBS := -Wl,--as-needed $(OPENCV_LIBS) -ldc1394 -lgtest -lgtest_main $(LDLIBS_ALL)
+build/test/unit/%: build/test/obj/tests/unit/%.o $(call tobj,$(HEAP_SRC)) $(TEST_LIB)
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
+
+build/test/integration/%: build/test/obj/tests/integration/%.o $(call tobj,$(HEAP_SRC)) $(TEST_LIB)
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
+
+tests: $(UNIT_BINS) $(INTEG_BINS)
+
+$(BENCH_BIN): $(call obj,$(BENCH_SRCS) $(HEAP_SRC)) $(CORE_LIB) $(HOSTHAL_LIB)
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed -ldc1394 -lbenchmark $(LDLIBS_ALL)
+
+bench-build: $(BENCH_BIN)
+
+# ---- the user-facing targets --------------------------------------------------------------
+deps:
+	@tools/install-deps
+
+test: deps
+	@$(MAKE) --no-print-directory -j$(NPROC) test-build
+	@tools/run-tests $(UNIT_BINS) $(INTEG_BINS)
+
+test-build: all tests
+	@$(MAKE) --no-print-directory BOARD=irb2000 firmware
+
+run: deps
+	@$(MAKE) --no-print-directory -j$(NPROC) all
+	@tools/run-mission
+
+bench: deps
+	@$(MAKE) --no-print-directory -j$(NPROC) bench-build
+	$(BENCH_BIN) $(BENCH_ARGS)
+
+clean:
+	rm -rf build
+
+-include $(shell find build -name '*.d' 2>/dev/null)
