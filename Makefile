@@ -24,6 +24,14 @@ $(error BOARD=$(BOARD) is not a board folder; the boards are: $(BOARDS))
 endif
 
 NPROC := $(shell nproc 2>/dev/null || echo 2)
+# V=1 shows the full commands.
+ifeq ($(V),1)
+Q :=
+say = @true
+else
+Q := @
+say = @printf '  %-6s %s\n' $(1) $(2)
+endif
 CXX := g++
 CLANGXX := clang++
 
@@ -84,53 +92,63 @@ boards:
 # ---- release objects ----------------------------------------------------------------------
 build/obj/%.o: %.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS_ALL) $(RELEASE_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
+	$(call say,CXX,$<)
+	$(Q)$(CXX) $(CPPFLAGS_ALL) $(RELEASE_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
 
 $(CORE_LIB): $(call obj,$(CORE_SRCS))
 	@mkdir -p $(@D)
 	@rm -f $@
-	ar rcs $@ $^
+	$(call say,AR,$@)
+	$(Q)ar rcs $@ $^
 
 # Every host-buildable HAL part, for the tools and the benchmarks.
 $(HOSTHAL_LIB): $(call obj,$(call hal_srcs,$(HAL_PARTS)))
 	@mkdir -p $(@D)
 	@rm -f $@
-	ar rcs $@ $^
+	$(call say,AR,$@)
+	$(Q)ar rcs $@ $^
 
 $(FIRMWARE): board/$(BOARD)/board.mk $(call obj,$(ENTRY_SRC) $(HEAP_SRC) $(BOARD_SRCS)) $(CORE_LIB)
 	@mkdir -p $(@D)
-	$(CXX) -o $@ $(call obj,$(ENTRY_SRC) $(HEAP_SRC) $(BOARD_SRCS)) $(CORE_LIB) $(BOARD_LDLIBS) $(LDLIBS_ALL)
+	$(call say,LINK,$@)
+	$(Q)$(CXX) -o $@ $(call obj,$(ENTRY_SRC) $(HEAP_SRC) $(BOARD_SRCS)) $(CORE_LIB) $(BOARD_LDLIBS) $(LDLIBS_ALL)
 
 # A tool is tools/<name>/*.cpp; it may use the controller library, the host HAL and OpenCV.
 .SECONDEXPANSION:
 build/tools/vgfc-%: $$(call obj,$$(wildcard tools/$$*/*.cpp)) $(CORE_LIB) $(HOSTHAL_LIB)
 	@mkdir -p $(@D)
-	$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed $(OPENCV_LIBS) $(LDLIBS_ALL)
+	$(call say,LINK,$@)
+	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed $(OPENCV_LIBS) $(LDLIBS_ALL)
 
 # ---- test objects and binaries ------------------------------------------------------------
 build/test/obj/%.o: %.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS_ALL) -Itests $(TEST_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
+	$(call say,CXX-T,$<)
+	$(Q)$(CXX) $(CPPFLAGS_ALL) -Itests $(TEST_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
 
 $(TEST_LIB): $(call tobj,$(CORE_SRCS) $(call hal_srcs,$(HAL_PARTS)) $(TEST_SUPPORT_SRCS))
 	@mkdir -p $(@D)
 	@rm -f $@
-	ar rcs $@ $^
+	$(call say,AR,$@)
+	$(Q)ar rcs $@ $^
 
 TEST_LDLIBS := -Wl,--as-needed $(OPENCV_LIBS) -ldc1394 -lgtest -lgtest_main $(LDLIBS_ALL)
 build/test/unit/%: build/test/obj/tests/unit/%.o $(call tobj,$(HEAP_SRC)) $(TEST_LIB)
 	@mkdir -p $(@D)
-	$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
+	$(call say,LINK,$@)
+	$(Q)$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
 
 build/test/integration/%: build/test/obj/tests/integration/%.o $(call tobj,$(HEAP_SRC)) $(TEST_LIB)
 	@mkdir -p $(@D)
-	$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
+	$(call say,LINK,$@)
+	$(Q)$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
 
 tests: $(UNIT_BINS) $(INTEG_BINS)
 
 $(BENCH_BIN): $(call obj,$(BENCH_SRCS) $(HEAP_SRC)) $(CORE_LIB) $(HOSTHAL_LIB)
 	@mkdir -p $(@D)
-	$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed -ldc1394 -lbenchmark $(LDLIBS_ALL)
+	$(call say,LINK,$@)
+	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed -ldc1394 -lbenchmark $(LDLIBS_ALL)
 
 bench-build: $(BENCH_BIN)
 

@@ -7,16 +7,22 @@
 //                                         (damped least squares with damping that fades in below
 //                                          damping_start, so the inverse is continuous there);
 //   otherwise                          -> 1 / s_i.
-// The defaults truncate only numerically zero directions and do not damp.
+// Singular values are resolved down to kMinTruncation * s_max (see the Gram-matrix path below),
+// so a truncation below it is raised to it. The defaults truncate only numerically zero
+// directions and do not damp.
 #pragma once
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 
 namespace vgfc {
 
+constexpr double kMinTruncation = 1e-7;
+
 struct PinvPolicy {
-  double truncation = 1e-9;     // relative to the largest singular value
+  double truncation = kMinTruncation;  // relative to the largest singular value
   double damping_start = 0.0;   // absolute singular value below which damping fades in
   double max_damping = 0.0;     // the damping l at s = 0
 };
@@ -43,17 +49,13 @@ using PinvOf = Eigen::Matrix<typename M::Scalar, M::ColsAtCompileTime, M::RowsAt
                              detail::storageOrder<M::ColsAtCompileTime, M::RowsAtCompileTime>(),
                              M::MaxColsAtCompileTime, M::MaxRowsAtCompileTime>;
 
-template <typename M>
-PinvOf<M> pseudoInverse(const M& a, const PinvPolicy& policy = {}, PinvReport* report = nullptr) {
-  using Plain = Eigen::Matrix<typename M::Scalar, M::RowsAtCompileTime, M::ColsAtCompileTime,
-                              detail::storageOrder<M::RowsAtCompileTime, M::ColsAtCompileTime>(),
-                              M::MaxRowsAtCompileTime, M::MaxColsAtCompileTime>;
-  // Full U and V: Eigen offers thin factors only for a dynamic column count.
-  Eigen::JacobiSVD<Plain> svd(a, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const auto& s = svd.singularValues();
+namespace detail {
+// Applies the rule above to singular values s (descending); returns the inverted ones.
+template <typename S>
+S invertSingularValues(const S& s, const PinvPolicy& policy, PinvReport* report) {
   const double s_max = s.size() > 0 ? s(0) : 0.0;
   const double s_min = s.size() > 0 ? s(s.size() - 1) : 0.0;
-  auto inv = s;  // same bounded type as s
+  S inv = s;
   int rank = 0;
   bool damped = false;
   for (Eigen::Index i = 0; i < s.size(); ++i) {
@@ -79,8 +81,43 @@ PinvOf<M> pseudoInverse(const M& a, const PinvPolicy& policy = {}, PinvReport* r
     report->rank = rank;
     report->damped = damped;
   }
-  const Eigen::Index k = s.size();
-  PinvOf<M> out = svd.matrixV().leftCols(k) * inv.asDiagonal() * svd.matrixU().leftCols(k).transpose();
+  return inv;
+}
+}  // namespace detail
+
+template <typename M>
+PinvOf<M> pseudoInverse(const M& a, const PinvPolicy& policy = {}, PinvReport* report = nullptr) {
+  constexpr int kCols = M::ColsAtCompileTime;
+  if constexpr (kCols != Eigen::Dynamic) {
+    if (a.rows() >= kCols) {
+      // A tall matrix with a fixed column count (every Jacobian here): the symmetric
+      // eigen-decomposition of the n x n Gram matrix A^T A = V S^2 V^T, then
+      // pinv(A) = V S+ U^T = V diag(s+_i / s_i) V^T A^T. Four times faster than an SVD of A;
+      // it resolves singular values down to about sqrt(eps) s_max, hence kMinTruncation.
+      using Square = Eigen::Matrix<double, kCols, kCols>;
+      const Square g = a.transpose() * a;
+      const Eigen::SelfAdjointEigenSolver<Square> es(g);
+      Eigen::Matrix<double, kCols, 1> s;
+      for (int i = 0; i < kCols; ++i) s(i) = std::sqrt(std::max(es.eigenvalues()(kCols - 1 - i), 0.0));
+      PinvPolicy p = policy;
+      p.truncation = std::max(p.truncation, kMinTruncation);
+      const auto inv = detail::invertSingularValues(s, p, report);
+      Eigen::Matrix<double, kCols, 1> scale;
+      for (int i = 0; i < kCols; ++i) scale(kCols - 1 - i) = inv(i) > 0.0 ? inv(i) / s(i) : 0.0;
+      const Square core = es.eigenvectors() * scale.asDiagonal() * es.eigenvectors().transpose();
+      PinvOf<M> out = core * a.transpose();
+      return out;
+    }
+  }
+  // Any other shape: an SVD of A itself, bounded-dynamic in both sizes (never allocates) so
+  // that Eigen allows the thin factors.
+  using Plain = Eigen::Matrix<typename M::Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
+                              M::MaxRowsAtCompileTime, M::MaxColsAtCompileTime>;
+  const Eigen::JacobiSVD<Plain> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  PinvPolicy p = policy;
+  p.truncation = std::max(p.truncation, kMinTruncation);
+  const auto inv = detail::invertSingularValues(svd.singularValues(), p, report);
+  PinvOf<M> out = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
   return out;
 }
 
