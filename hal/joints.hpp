@@ -1,0 +1,80 @@
+// The six joint drives as the controller sees them: angles in radians in the serial joint
+// convention of robot/irb2000.hpp (the driver owns the conversion to drive counts and to the
+// drives' joint 2/3 linkage convention), one set-point per tick, an enable sequence, faults.
+//
+// Per tick the loop calls read() first and command() last; a driver paces its bus cycle on
+// command() (on CANopen: the RPDOs and the SYNC), and its enable and stop sequences advance
+// with these calls, so nothing here ever blocks.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "hal/clock.hpp"
+#include "math/types.hpp"
+
+namespace vgfc::hal {
+
+constexpr int kJointCount = 6;
+
+struct JointState {
+  Joints q_rad = Joints::Zero();     // measured angles
+  Joints qd_rad_s = Joints::Zero();  // measured speeds
+  TimeNs stamp_ns = 0;               // when the newest feedback arrived
+  std::uint8_t fresh_mask = 0;       // bit i: joint i reported since the previous read()
+};
+
+enum class JointPower : std::uint8_t {
+  kDisabled,  // not powered (boot, or after disable())
+  kEnabling,  // the enable sequence runs
+  kEnabled,   // every drive follows the set-points
+  kStopping,  // quick stop in progress
+  kStopped,   // quick stop done: drives hold, power off or on as the drive decides
+  kFault,     // a drive or the bus failed; see faults()
+};
+const char* toString(JointPower p);
+
+// Fault bits: several may be set at once. They latch in the driver until resetFaults().
+enum JointFaultBit : std::uint32_t {
+  kJointHeartbeatLost = 1u << 0,   // a drive's heartbeat stopped
+  kJointEmergency = 1u << 1,       // a drive sent an emergency message
+  kJointDriveFault = 1u << 2,      // a drive reports its fault state
+  kJointBusOff = 1u << 3,          // the bus controller went bus-off
+  kJointBusError = 1u << 4,        // error passive, transmit timeout or overflow
+  kJointNotOperational = 1u << 5,  // a drive left the operational state
+  kJointFeedbackLost = 1u << 6,    // no feedback for several cycles
+  kJointSetpointRange = 1u << 7,   // a set-point did not fit the drive's counts
+  kJointConfigFailed = 1u << 8,    // a drive refused its configuration or did not enable
+};
+
+struct JointFaults {
+  std::uint32_t bits = 0;
+  std::uint8_t joint_mask = 0;      // bit i: joint i is concerned
+  std::uint16_t emcy_code = 0;      // the last emergency error code (CiA 301)
+  std::uint8_t emcy_register = 0;   // its error register
+  explicit operator bool() const { return bits != 0; }
+};
+// "heartbeat_lost,emergency" etc. into buf (never more than n bytes, always terminated).
+void describeJointFaults(std::uint32_t bits, char* buf, std::size_t n);
+
+class JointDrives {
+ public:
+  virtual ~JointDrives() = default;
+  // Takes in what arrived since the last call; fills the newest feedback.
+  virtual void read(JointState* state) = 0;
+  // The set-point for the next cycle. Returns false (and sends nothing for that joint) when a
+  // value is not finite or does not fit the drive's range; the fault bits say which.
+  virtual bool command(const Joints& q_rad) = 0;
+  // Starts the enable sequence; power() goes kEnabling -> kEnabled.
+  virtual void enable() = 0;
+  // Every drive decelerates on its own quick-stop ramp and holds (kStopping -> kStopped).
+  virtual void quickStop() = 0;
+  // Power off the drives (the brakes hold the arm).
+  virtual void disable() = 0;
+  virtual JointPower power() const = 0;
+  virtual JointFaults faults() const = 0;
+  // Clears the latched faults (a fault reset on the drives); power() returns to kDisabled.
+  virtual void resetFaults() = 0;
+};
+
+}  // namespace vgfc::hal

@@ -1,0 +1,28 @@
+// Real-time setup of the running process, done once at boot: memory locked, the control loop
+// thread at a real-time priority. Where the machine refuses (no RT kernel, not root), the
+// firmware warns and goes on; the result says what was granted.
+#pragma once
+
+#include <cstddef>
+
+namespace vgfc::hal {
+
+// Named priorities (SCHED_FIFO 1..99): the loop above everything else of ours.
+constexpr int kPriorityLoop = 80;
+constexpr int kPriorityService = 10;  // telemetry drain and console: below the loop
+
+struct RealtimeResult {
+  bool granted = false;
+  char message[160] = {};  // why not, when refused
+};
+
+class Platform {
+ public:
+  virtual ~Platform() = default;
+  // mlockall(current and future) and a prefaulted stack.
+  virtual RealtimeResult lockMemory() = 0;
+  // Makes the calling thread real-time at the given priority.
+  virtual RealtimeResult makeThreadRealtime(int priority) = 0;
+};
+
+}  // namespace vgfc::hal

@@ -1,0 +1,73 @@
+#include "hal/socketcan/inproc_bus.hpp"
+
+namespace vgfc::hal {
+
+const char* toString(CanBusState s) {
+  switch (s) {
+    case CanBusState::kActive: return "error_active";
+    case CanBusState::kWarning: return "error_warning";
+    case CanBusState::kPassive: return "error_passive";
+    case CanBusState::kBusOff: return "bus_off";
+    case CanBusState::kDown: return "down";
+  }
+  return "?";
+}
+
+bool InprocBus::attach(CanNode* node) {
+  if (node == nullptr || node_count_ >= kMaxNodes) return false;
+  nodes_[static_cast<std::size_t>(node_count_++)] = node;
+  return true;
+}
+
+void InprocBus::transmit(const CanFrame& frame) {
+  if (state_ == CanBusState::kBusOff || state_ == CanBusState::kDown) return;
+  if (count_ == kQueueCapacity) {
+    ++stats_.rx_overflows;
+    return;
+  }
+  CanFrame& slot = queue_[(head_ + count_) % kQueueCapacity];
+  slot = frame;
+  slot.stamp_ns = clock_ != nullptr ? clock_->now() : 0;
+  ++count_;
+}
+
+CanIo InprocBus::send(const CanFrame& frame) {
+  if (state_ == CanBusState::kBusOff || state_ == CanBusState::kDown) {
+    ++stats_.tx_errors;
+    return CanIo::kError;
+  }
+  if (refuse_) {
+    ++stats_.tx_would_block;
+    return CanIo::kWouldBlock;
+  }
+  ++stats_.tx_frames;
+  if (drop_ > 0) {
+    --drop_;
+    return CanIo::kOk;  // sent, but nobody receives it
+  }
+  for (int i = 0; i < node_count_; ++i) nodes_[static_cast<std::size_t>(i)]->onFrame(*this, frame);
+  return CanIo::kOk;
+}
+
+CanIo InprocBus::receive(CanFrame* frame) {
+  if (state_ == CanBusState::kBusOff || state_ == CanBusState::kDown) return CanIo::kError;
+  if (count_ == 0) return CanIo::kWouldBlock;
+  *frame = queue_[head_];
+  head_ = (head_ + 1) % kQueueCapacity;
+  --count_;
+  ++stats_.rx_frames;
+  return CanIo::kOk;
+}
+
+void InprocBus::setState(CanBusState s) {
+  if (s == CanBusState::kBusOff && state_ != CanBusState::kBusOff) {
+    ++stats_.bus_off_events;
+    count_ = 0;  // a bus-off controller loses its queues
+  }
+  state_ = s;
+}
+
+void InprocBus::dropNextFromMaster(int count) { drop_ = count; }
+void InprocBus::refuseSends(bool refuse) { refuse_ = refuse; }
+
+}  // namespace vgfc::hal

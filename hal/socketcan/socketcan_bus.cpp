@@ -1,0 +1,172 @@
+#include "hal/socketcan/socketcan_bus.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+namespace vgfc::hal {
+namespace {
+TimeNs monotonicFromRealtime(const timespec& real) {
+  timespec mono_now{}, real_now{};
+  clock_gettime(CLOCK_MONOTONIC, &mono_now);
+  clock_gettime(CLOCK_REALTIME, &real_now);
+  const TimeNs r = static_cast<TimeNs>(real.tv_sec) * kNsPerS + real.tv_nsec;
+  const TimeNs rn = static_cast<TimeNs>(real_now.tv_sec) * kNsPerS + real_now.tv_nsec;
+  const TimeNs mn = static_cast<TimeNs>(mono_now.tv_sec) * kNsPerS + mono_now.tv_nsec;
+  return mn - (rn - r);
+}
+}  // namespace
+
+SocketCanBus::~SocketCanBus() { close(); }
+
+void SocketCanBus::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  state_ = CanBusState::kDown;
+}
+
+bool SocketCanBus::open(const char* name, char* error, int n) {
+  close();
+  const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    const int e = errno;
+    if (e == EAFNOSUPPORT)
+      std::snprintf(error, static_cast<std::size_t>(n),
+                    "CAN interface %s: this kernel has no SocketCAN (socket(PF_CAN): %s)", name, std::strerror(e));
+    else
+      std::snprintf(error, static_cast<std::size_t>(n), "CAN interface %s: socket(PF_CAN): %s", name, std::strerror(e));
+    return false;
+  }
+  ifreq ifr{};
+  if (std::strlen(name) >= sizeof ifr.ifr_name) {
+    std::snprintf(error, static_cast<std::size_t>(n), "CAN interface %s: name too long", name);
+    ::close(fd);
+    return false;
+  }
+  std::strncpy(ifr.ifr_name, name, sizeof ifr.ifr_name - 1);
+  if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
+    std::snprintf(error, static_cast<std::size_t>(n), "CAN interface %s: no such interface (%s)", name,
+                  std::strerror(errno));
+    ::close(fd);
+    return false;
+  }
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifr.ifr_ifindex;
+  // Standard data frames only (CANopen), every id: the master sorts them.
+  can_filter filter{};
+  filter.can_id = 0;
+  filter.can_mask = CAN_EFF_FLAG | CAN_RTR_FLAG;
+  const can_err_mask_t err_mask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_BUSOFF | CAN_ERR_BUSERROR |
+                                  CAN_ERR_RESTARTED | CAN_ERR_ACK | CAN_ERR_PROT;
+  const int one = 1;
+  if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof filter) < 0 ||
+      ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0 ||
+      ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) < 0 ||
+      ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0) {
+    std::snprintf(error, static_cast<std::size_t>(n), "CAN interface %s: setup failed (%s)", name,
+                  std::strerror(errno));
+    ::close(fd);
+    return false;
+  }
+  fd_ = fd;
+  state_ = CanBusState::kActive;
+  return true;
+}
+
+CanIo SocketCanBus::send(const CanFrame& frame) {
+  if (fd_ < 0) return CanIo::kError;
+  can_frame f{};
+  f.can_id = frame.id & ((frame.flags & CanFrame::kExtended) ? CAN_EFF_MASK : CAN_SFF_MASK);
+  if (frame.flags & CanFrame::kExtended) f.can_id |= CAN_EFF_FLAG;
+  if (frame.flags & CanFrame::kRemote) f.can_id |= CAN_RTR_FLAG;
+  f.len = frame.len > 8 ? 8 : frame.len;
+  std::memcpy(f.data, frame.data, f.len);
+  const ssize_t w = ::write(fd_, &f, sizeof f);
+  if (w == static_cast<ssize_t>(sizeof f)) {
+    ++stats_.tx_frames;
+    return CanIo::kOk;
+  }
+  if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
+    ++stats_.tx_would_block;
+    return CanIo::kWouldBlock;
+  }
+  ++stats_.tx_errors;
+  if (w < 0 && errno == ENETDOWN) state_ = CanBusState::kDown;
+  return CanIo::kError;
+}
+
+void SocketCanBus::takeErrorFrame(const unsigned char* data, unsigned id) {
+  ++stats_.error_frames;
+  if (id & CAN_ERR_BUSOFF) {
+    if (state_ != CanBusState::kBusOff) ++stats_.bus_off_events;
+    state_ = CanBusState::kBusOff;
+  }
+  if (id & CAN_ERR_RESTARTED) state_ = CanBusState::kActive;
+  if (id & CAN_ERR_CRTL) {
+    const unsigned char c = data[1];
+    if (c & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++stats_.rx_overflows;
+    if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) state_ = CanBusState::kPassive;
+    else if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {
+      if (state_ == CanBusState::kActive) state_ = CanBusState::kWarning;
+    }
+#ifdef CAN_ERR_CRTL_ACTIVE
+    if (c & CAN_ERR_CRTL_ACTIVE) state_ = CanBusState::kActive;
+#endif
+  }
+}
+
+CanIo SocketCanBus::receive(CanFrame* out) {
+  if (fd_ < 0) return CanIo::kError;
+  while (true) {
+    can_frame f{};
+    iovec iov{&f, sizeof f};
+    alignas(cmsghdr) unsigned char control[CMSG_SPACE(sizeof(timespec))];
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const ssize_t r = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
+    if (r < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return CanIo::kWouldBlock;
+      if (errno == EINTR) continue;
+      ++stats_.rx_errors;
+      if (errno == ENETDOWN) state_ = CanBusState::kDown;
+      return CanIo::kError;
+    }
+    if (r != static_cast<ssize_t>(sizeof f)) {
+      ++stats_.rx_errors;
+      continue;
+    }
+    if (f.can_id & CAN_ERR_FLAG) {
+      takeErrorFrame(f.data, f.can_id & CAN_ERR_MASK);
+      continue;
+    }
+    out->id = f.can_id & ((f.can_id & CAN_EFF_FLAG) ? CAN_EFF_MASK : CAN_SFF_MASK);
+    out->flags = static_cast<std::uint8_t>(((f.can_id & CAN_EFF_FLAG) ? CanFrame::kExtended : 0) |
+                                           ((f.can_id & CAN_RTR_FLAG) ? CanFrame::kRemote : 0));
+    out->len = f.len > 8 ? 8 : f.len;
+    std::memcpy(out->data, f.data, out->len);
+    out->stamp_ns = 0;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        out->stamp_ns = monotonicFromRealtime(ts);
+      }
+    }
+    ++stats_.rx_frames;
+    return CanIo::kOk;
+  }
+}
+
+}  // namespace vgfc::hal

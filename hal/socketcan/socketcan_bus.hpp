@@ -1,0 +1,37 @@
+// The real cell's CAN bus: a Linux SocketCAN raw socket (hardware.md 4.1). Non-blocking, a
+// receive filter for the standard-frame CANopen traffic, error frames for the bus state
+// (warning, passive, bus-off, restarted), kernel receive timestamps (SO_TIMESTAMPNS) taken to
+// the monotonic clock. open() fails with a message naming the interface and the reason; on a
+// kernel without AF_CAN that is "this kernel has no SocketCAN".
+#pragma once
+
+#include "hal/socketcan/can_bus.hpp"
+
+namespace vgfc::hal {
+
+class SocketCanBus : public CanBus {
+ public:
+  SocketCanBus() = default;
+  ~SocketCanBus() override;
+  SocketCanBus(const SocketCanBus&) = delete;
+  SocketCanBus& operator=(const SocketCanBus&) = delete;
+
+  // Init only. Returns false and writes the reason to error (n bytes) on failure.
+  bool open(const char* interface_name, char* error, int n);
+  void close();
+  bool isOpen() const { return fd_ >= 0; }
+
+  CanIo send(const CanFrame& frame) override;
+  CanIo receive(CanFrame* frame) override;
+  CanBusState state() const override { return state_; }
+  const CanStats& stats() const override { return stats_; }
+
+ private:
+  void takeErrorFrame(const unsigned char* data, unsigned id);
+
+  int fd_ = -1;
+  CanBusState state_ = CanBusState::kDown;
+  CanStats stats_;
+};
+
+}  // namespace vgfc::hal
