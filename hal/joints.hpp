@@ -75,6 +75,8 @@ class JointDrives {
   virtual JointFaults faults() const = 0;
   // Clears the latched faults (a fault reset on the drives); power() returns to kDisabled.
   virtual void resetFaults() = 0;
+  // Why enabling failed or what the last fault was, in words ("" when nothing to say).
+  virtual const char* detail() const { return ""; }
 };
 
 }  // namespace vgfc::hal

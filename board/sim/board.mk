@@ -1,4 +1,13 @@
 # The simulated cell (default board): the world runs in the controller's process, behind the
 # same HAL as the real cell. BOARD_HAL lists the hal/ folders this board is built from.
-BOARD_HAL := posix
+# Until the simulated cell lands, the board is: six fake CiA 402 drives on the in-process CAN
+# bus (the real CANopen master drives them), a fake JR3 serving counts, null cameras, lockstep
+# simulated time.
+BOARD_HAL := posix socketcan jr3
 BOARD_LDLIBS :=
+
+# The board file is compiled in: board.json becomes a raw string literal.
+build/obj/board/sim/board.o: build/gen/board/sim/board_json.inc
+build/gen/board/sim/board_json.inc: board/sim/board.json
+	@mkdir -p $(@D)
+	@{ printf 'R"vgfcjson('; cat $<; printf ')vgfcjson"\n'; } > $@

@@ -29,6 +29,7 @@ constexpr SdoItem kConfigSteps[] = {
     {SdoItem::kWrite, 0x1017, 0, 2, SdoItem::kHeartbeatMs, 0, 0, "heartbeat producer time"},
     {SdoItem::kWrite, 0x6060, 0, 1, SdoItem::kConst, 8, 0, "mode of operation CSP"},
     {SdoItem::kCheck, 0x6061, 0, 1, SdoItem::kConst, 8, 0xFF, "mode display is CSP"},
+    {SdoItem::kWrite, 0x6007, 0, 2, SdoItem::kConst, 3, 0, "abort connection option: quick stop"},
     {SdoItem::kWrite, 0x60C2, 1, 1, SdoItem::kPeriodMs, 0, 0, "interpolation period"},
     {SdoItem::kWrite, 0x60C2, 2, 1, SdoItem::kConst, 0xFD, 0, "interpolation period index -3"},
     {SdoItem::kWrite, 0x1400, 1, 4, SdoItem::kPlusNode, kOff | canopen::kRpdo1Base, 0, "RPDO1 off"},
@@ -61,8 +62,17 @@ CanOpenJoints::CanOpenJoints(CanBus* bus, Clock* clock, const CanOpenConfig& con
     : bus_(bus), clock_(clock), config_(config) {}
 
 void CanOpenJoints::raise(std::uint32_t bits, int joint) {
+  const std::uint32_t fresh = bits & ~faults_.bits;
   faults_.bits |= bits;
   if (joint >= 0) faults_.joint_mask = static_cast<std::uint8_t>(faults_.joint_mask | (1u << joint));
+  if (fresh == 0 || failure_[0] != '\0' || fresh == kJointConfigFailed) return;
+  char names[96];
+  describeJointFaults(fresh, names, sizeof names);
+  if (joint >= 0)
+    std::snprintf(failure_, sizeof failure_, "joint %d (node %d): %s", joint + 1,
+                  config_.node_ids[static_cast<std::size_t>(joint)], names);
+  else
+    std::snprintf(failure_, sizeof failure_, "CAN bus: %s (%s)", names, toString(bus_->state()));
 }
 
 void CanOpenJoints::fail(int joint, const char* what, std::uint32_t code) {

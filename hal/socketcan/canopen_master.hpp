@@ -75,8 +75,8 @@ class CanOpenJoints : public JointDrives {
   const DriveStatus& drive(int joint) const { return drives_[static_cast<std::size_t>(joint)]; }
   std::uint64_t cycles() const { return cycles_; }
   const CanOpenConfig& config() const { return config_; }
-  // Why enabling failed (joint, step, abort code), for the boot message. Empty when it did not.
-  const char* failure() const { return failure_; }
+  // Why enabling failed (joint, step, abort code). Empty when it did not.
+  const char* detail() const override { return failure_; }
 
  private:
   enum class Phase : std::uint8_t { kIdle, kBooting, kConfiguring, kStarting, kEnabling, kRunning };

@@ -113,6 +113,11 @@ std::uint32_t FakeCia402Drive::sdoWrite(std::uint16_t index, std::uint8_t sub, s
         return canopen::kAbortRange;
       mode_ = static_cast<std::int8_t>(v);
       return 0;
+    case 0x6007:
+      if (sub != 0) return canopen::kAbortNoObject;
+      if (v > 3) return canopen::kAbortRange;
+      abort_option_ = static_cast<std::uint16_t>(v);
+      return 0;
     case 0x60C2:
       if (sub == 1) {
         period_value_ = static_cast<std::uint8_t>(v);
@@ -220,10 +225,8 @@ void FakeCia402Drive::applyControlword(std::uint16_t cw) {
       break;
     case State::kOperationEnabled:
       if (disable_voltage) state_ = State::kSwitchOnDisabled;
-      else if (quick_stop) {
-        state_ = State::kQuickStopActive;
-        quick_stop_left_ = quick_stop_cycles_;
-      } else if (low == cia402::kCwShutdown) state_ = State::kReadyToSwitchOn;
+      else if (quick_stop) startQuickStop(now());
+      else if (low == cia402::kCwShutdown) state_ = State::kReadyToSwitchOn;
       else if (low == cia402::kCwSwitchOn) state_ = State::kSwitchedOn;
       break;
     case State::kQuickStopActive:
@@ -234,9 +237,34 @@ void FakeCia402Drive::applyControlword(std::uint16_t cw) {
   }
 }
 
+void FakeCia402Drive::startQuickStop(TimeNs t) {
+  state_ = State::kQuickStopActive;
+  quick_stop_left_ = quick_stop_cycles_;
+  quick_stop_end_ns_ = t + quick_stop_cycles_ * 4 * kNsPerMs;
+}
+
+void FakeCia402Drive::onTime(InprocBus& bus, TimeNs now_ns) {
+  if (silent_) return;
+  maybeHeartbeat(bus);
+  if (state_ == State::kQuickStopActive && now_ns >= quick_stop_end_ns_) state_ = State::kSwitchOnDisabled;
+  // Communication loss while enabled: no SYNC for too long (a bus-off, a dead master).
+  const bool moving = state_ == State::kOperationEnabled;
+  if (moving && last_sync_ns_ != 0 && now_ns - last_sync_ns_ > sync_timeout_ns_ && !comm_lost_) {
+    comm_lost_ = true;
+    switch (abort_option_) {
+      case 1: enterFault(bus, 0x8130); break;  // life guard / heartbeat error
+      case 2: state_ = State::kSwitchOnDisabled; break;
+      case 3: startQuickStop(now_ns); break;
+      default: break;
+    }
+  }
+}
+
 void FakeCia402Drive::handleSync(InprocBus& bus) {
   if (nmt_ != NmtState::kOperational) return;
   ++syncs_;
+  last_sync_ns_ = now();
+  comm_lost_ = false;
   if (state_ == State::kFaultReactionActive) state_ = State::kFault;
   if (state_ == State::kQuickStopActive) {
     velocity_ = 0;  // the ramp itself is the drive's business; it holds at the end

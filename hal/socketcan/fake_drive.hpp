@@ -3,6 +3,9 @@
 // configures, the fixed PDO mapping (it refuses any other), synchronous PDOs, a heartbeat
 // producer, EMCY, and the 402 state machine in cyclic synchronous position mode.
 //
+// Like a real drive it watches the master: without a SYNC for sync_timeout it reacts as its
+// abort connection option code (0x6007) says (3, quick stop, as the master configures it).
+//
 // On each SYNC, in operation enabled and mode 8, it takes the latest target: by default the
 // actual position follows it exactly (an ideal drive); a simulated arm instead reads target()
 // and reports its own motion through setActual(). A target jump larger than max_step_counts is
@@ -25,6 +28,7 @@ class FakeCia402Drive : public CanNode {
   FakeCia402Drive(std::uint8_t node_id, Clock* clock, std::int32_t initial_counts = 0);
 
   void onFrame(InprocBus& bus, const CanFrame& frame) override;
+  void onTime(InprocBus& bus, TimeNs now_ns) override;
 
   // The arm side.
   std::int32_t target() const { return target_; }
@@ -33,6 +37,8 @@ class FakeCia402Drive : public CanNode {
   void setFollowTarget(bool follow) { follow_ = follow; }
   void setMaxStep(std::int32_t counts) { max_step_ = counts; }
   void setQuickStopCycles(int cycles) { quick_stop_cycles_ = cycles; }
+  void setSyncTimeout(TimeNs timeout_ns) { sync_timeout_ns_ = timeout_ns; }
+  std::uint16_t abortOption() const { return abort_option_; }
 
   // State, for tests.
   std::uint8_t nodeId() const { return node_; }
@@ -56,6 +62,8 @@ class FakeCia402Drive : public CanNode {
   void bootUp(InprocBus& bus);
   void maybeHeartbeat(InprocBus& bus);
   void enterFault(InprocBus& bus, std::uint16_t code);
+  void startQuickStop(TimeNs now);
+  TimeNs now() const { return clock_ != nullptr ? clock_->now() : 0; }
   std::uint32_t sdoWrite(std::uint16_t index, std::uint8_t sub, std::uint32_t value);
   std::uint32_t sdoRead(std::uint16_t index, std::uint8_t sub, std::uint32_t* value, int* size);
   bool rpdo1_ok() const;
@@ -89,10 +97,14 @@ class FakeCia402Drive : public CanNode {
   std::int32_t max_step_ = 1 << 30;
   int quick_stop_cycles_ = 3;
   int quick_stop_left_ = 0;
+  TimeNs quick_stop_end_ns_ = 0;
+  TimeNs last_sync_ns_ = 0;
+  TimeNs sync_timeout_ns_ = 25 * kNsPerMs;
+  std::uint16_t abort_option_ = 0;
+  bool comm_lost_ = false;
   std::uint64_t syncs_ = 0;
   std::uint16_t pending_fault_ = 0;
   std::uint16_t pending_emcy_ = 0;
-  bool fault_edge_armed_ = false;
   bool hb_silent_ = false;
   bool silent_ = false;
 };

@@ -31,6 +31,10 @@ void InprocBus::transmit(const CanFrame& frame) {
   ++count_;
 }
 
+void InprocBus::advance(TimeNs now_ns) {
+  for (int i = 0; i < node_count_; ++i) nodes_[static_cast<std::size_t>(i)]->onTime(*this, now_ns);
+}
+
 CanIo InprocBus::send(const CanFrame& frame) {
   if (state_ == CanBusState::kBusOff || state_ == CanBusState::kDown) {
     ++stats_.tx_errors;

@@ -19,6 +19,11 @@ class CanNode {
   virtual ~CanNode() = default;
   // A frame from the master. The node may answer through bus.transmit().
   virtual void onFrame(InprocBus& bus, const CanFrame& frame) = 0;
+  // Time passes (between frames too): timers, watchdogs.
+  virtual void onTime(InprocBus& bus, TimeNs now_ns) {
+    (void)bus;
+    (void)now_ns;
+  }
 };
 
 class InprocBus : public CanBus {
@@ -31,6 +36,8 @@ class InprocBus : public CanBus {
   bool attach(CanNode* node);
   // A device transmits (towards the master).
   void transmit(const CanFrame& frame);
+  // Lets every device see the time (a simulated board calls this as its world advances).
+  void advance(TimeNs now_ns);
 
   // CanBus (the master's side).
   CanIo send(const CanFrame& frame) override;

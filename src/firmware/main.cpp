@@ -1,7 +1,5 @@
-// The firmware entry point (placeholder until the firmware issue lands).
-#include <cstdio>
+// The firmware entry point: the board linked into this binary (board/<name>/) runs it.
+#include "firmware/board_api.hpp"
+#include "firmware/run.hpp"
 
-int main() {
-  std::fprintf(stderr, "vgfc: not yet: the mission lands with the simulated cell\n");
-  return 0;
-}
+int main(int argc, char** argv) { return vgfc::firmware::runFirmware(argc, argv, vgfc::board::ops()); }

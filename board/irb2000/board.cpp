@@ -1,0 +1,156 @@
+// The real cell's wiring: SocketCAN + the CANopen master for the six drives, the JR3 PCI
+// receiver, two IIDC cameras, the e-stop line and the gripper valve on GPIO, the console. Every
+// device is opened even when an earlier one failed, so the message names all that is missing
+// (exit code 3); nothing half-opened survives close().
+#include <cstdio>
+#include <numbers>
+#include <optional>
+#include <vector>
+
+#include "firmware/board_api.hpp"
+#include "firmware/exit_codes.hpp"
+#include "hal/dc1394/dc1394_camera.hpp"
+#include "hal/jr3/jr3_pci.hpp"
+#include "hal/jr3/jr3_sensor.hpp"
+#include "hal/posix/console_ports.hpp"
+#include "hal/posix/gpio_line.hpp"
+#include "hal/posix/posix_clock.hpp"
+#include "hal/posix/posix_platform.hpp"
+#include "hal/socketcan/canopen_master.hpp"
+#include "hal/socketcan/socketcan_bus.hpp"
+
+namespace vgfc::board {
+namespace {
+
+using firmware::BoardConfig;
+using firmware::Options;
+
+constexpr char kBoardFile[] =
+#include "build/gen/board/irb2000/board_json.inc"
+    ;
+
+struct Devices {
+  hal::MonotonicClock clock;
+  hal::PosixPlatform platform;
+  hal::SocketCanBus can;
+  std::optional<hal::CanOpenJoints> joints;
+  hal::Jr3PciDevice jr3;
+  std::optional<hal::Jr3ForceSensor> force;
+  hal::Dc1394Bus firewire;
+  hal::Dc1394Camera cameras[2];
+  hal::GpioLine gripper_line, estop_line;
+  std::optional<hal::GpioGripper> gripper;
+  std::optional<hal::GpioEStop> estop;
+  hal::ConsolePorts console;
+};
+std::optional<Devices> g_devices;
+
+int open(const BoardConfig& config, const Options& options, hal::Hal* hal, std::string* message) {
+  g_devices.emplace();
+  Devices& d = *g_devices;
+  std::vector<std::string> missing;
+  char err[256];
+
+  // Joints.
+  const firmware::JointBusConfig& jb = config.joints;
+  if (jb.interface.empty()) {
+    *message = "board file: joints.interface: expected the SocketCAN interface name";
+    return firmware::kExitBadInput;
+  }
+  hal::CanOpenConfig cc;
+  for (int j = 0; j < 6; ++j) {
+    const auto i = static_cast<std::size_t>(j);
+    cc.node_ids[i] = static_cast<std::uint8_t>(jb.node_ids[i]);
+    cc.scales[i] = hal::CountScale{jb.counts_per_rev[i] / (2.0 * std::numbers::pi), jb.zero_counts[i]};
+    if (!hal::validScale(cc.scales[i])) {
+      *message = "board file: joints.counts_per_rev: joint " + std::to_string(j + 1) + " does not fit 32-bit counts";
+      return firmware::kExitBadInput;
+    }
+  }
+  cc.convention.coupling = jb.j23_coupling;
+  cc.cycle_us = 1'000'000 / config.rate_hz;
+  cc.heartbeat_producer_ms = jb.heartbeat_ms;
+  cc.heartbeat_timeout_ms = jb.heartbeat_timeout_ms;
+  cc.feedback_timeout_cycles = jb.feedback_timeout_cycles;
+  cc.sdo_timeout_ms = jb.sdo_timeout_ms;
+  if (!d.can.open(jb.interface.c_str(), err, sizeof err)) missing.emplace_back(err);
+  d.joints.emplace(&d.can, &d.clock, cc);
+
+  // Force sensor.
+  hal::Jr3Calibration cal;
+  cal.force_unit_n = config.force.force_unit_n;
+  cal.moment_unit_nm = config.force.moment_unit_nm;
+  const std::string jr3_path = config.force.device.empty() ? "/dev/jr3" : config.force.device;
+  if (!d.jr3.open(jr3_path.c_str(), err, sizeof err)) {
+    missing.emplace_back(err);
+  } else if (config.force.full_scale_given) {
+    cal.full_scale = config.force.full_scale;
+  } else if (!d.jr3.readFullScales(&cal.full_scale) || !cal.valid()) {
+    missing.emplace_back("JR3 force sensor " + jr3_path + ": the card reports no valid full scales");
+  }
+  d.force.emplace(&d.jr3, &d.clock, cal, config.force.filter);
+
+  // Cameras.
+  if (!d.firewire.open(err, sizeof err)) {
+    missing.emplace_back(err);
+  } else {
+    for (int k = 0; k < 2; ++k) {
+      hal::Dc1394Config c;
+      c.guid = config.cameras.guids[static_cast<std::size_t>(k)];
+      c.width = config.cameras.width;
+      c.height = config.cameras.height;
+      c.fps = config.cameras.fps;
+      c.iso_speed_mbps = config.cameras.iso_mbps;
+      c.dma_buffers = config.cameras.dma_buffers;
+      if (c.guid == 0) missing.emplace_back("camera " + std::to_string(k + 1) + ": the board file gives no GUID");
+      else if (!d.cameras[k].open(d.firewire, c, err, sizeof err)) missing.emplace_back(err);
+    }
+  }
+
+  // E-stop line (held active, "run permitted") and gripper valve (open).
+  if (config.estop.chip.empty()) missing.emplace_back("e-stop line: the board file gives none (estop.chip, estop.line)");
+  else if (!d.estop_line.open(config.estop.chip.c_str(), static_cast<unsigned>(config.estop.line), config.estop.active_low,
+                              true, "estop", err, sizeof err))
+    missing.emplace_back(err);
+  if (config.gripper.chip.empty()) missing.emplace_back("gripper valve: the board file gives none (gripper.chip, gripper.line)");
+  else if (!d.gripper_line.open(config.gripper.chip.c_str(), static_cast<unsigned>(config.gripper.line),
+                                config.gripper.active_low, false, "gripper", err, sizeof err))
+    missing.emplace_back(err);
+  d.estop.emplace(&d.estop_line);
+  d.gripper.emplace(&d.gripper_line);
+
+  // Console.
+  if (options.console != firmware::ConsoleKind::kNone) {
+    const auto kind = options.console == firmware::ConsoleKind::kStdio ? hal::ConsolePortKind::kStdio
+                      : options.console == firmware::ConsoleKind::kPty ? hal::ConsolePortKind::kPty
+                                                                        : hal::ConsolePortKind::kSerial;
+    hal->console = d.console.open(kind, config.console_serial.c_str(), config.console_baud, err, sizeof err);
+    if (hal->console == nullptr) missing.emplace_back(err);
+  }
+
+  if (!missing.empty()) {
+    *message = "device missing or refused: ";
+    for (std::size_t i = 0; i < missing.size(); ++i) *message += (i ? "; " : "") + missing[i];
+    hal->console = nullptr;
+    return firmware::kExitDeviceMissing;
+  }
+  hal->clock = &d.clock;
+  hal->joints = &*d.joints;
+  hal->force = &*d.force;
+  hal->cameras = {&d.cameras[0], &d.cameras[1]};
+  hal->gripper = &*d.gripper;
+  hal->estop = &*d.estop;
+  hal->platform = &d.platform;
+  return firmware::kExitDone;
+}
+
+void close() { g_devices.reset(); }
+
+}  // namespace
+
+const firmware::BoardOps& ops() {
+  static const firmware::BoardOps kOps{"irb2000", kBoardFile, &open, &close, nullptr};
+  return kOps;
+}
+
+}  // namespace vgfc::board

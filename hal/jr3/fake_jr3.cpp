@@ -1,0 +1,44 @@
+#include "hal/jr3/fake_jr3.hpp"
+
+namespace vgfc::hal {
+
+FakeJr3Device::FakeJr3Device(const std::array<std::int32_t, 6>& full_scale, double force_unit_n,
+                             double moment_unit_nm) {
+  cal_.full_scale = full_scale;
+  cal_.force_unit_n = force_unit_n;
+  cal_.moment_unit_nm = moment_unit_nm;
+}
+
+void FakeJr3Device::setWrench(const Vec3& force_n, const Vec3& torque_nm) {
+  for (int i = 0; i < 3; ++i) {
+    value_[i] = force_n[i];
+    value_[i + 3] = torque_nm[i];
+  }
+}
+
+bool FakeJr3Device::readFilter(int channel, Jr3Raw* raw) {
+  if (fail_ || channel < 0 || channel >= kJr3FilterCount) return false;
+  ++reads_;
+  last_channel_ = channel;
+  raw->error_word = error_word_;
+  for (int i = 0; i < 6; ++i) {
+    bool clipped = false;
+    raw->counts[static_cast<std::size_t>(i)] = jr3Counts(value_[i] - offset_[i], cal_.fullScale(i), &clipped);
+    if (clipped) raw->error_word = static_cast<std::uint16_t>(raw->error_word | (1u << i));
+  }
+  return true;
+}
+
+bool FakeJr3Device::readFullScales(std::array<std::int32_t, 6>* full_scale) {
+  if (fail_) return false;
+  *full_scale = cal_.full_scale;
+  return true;
+}
+
+bool FakeJr3Device::zeroOffsets() {
+  if (fail_) return false;
+  for (int i = 0; i < 6; ++i) offset_[i] = value_[i];
+  return true;
+}
+
+}  // namespace vgfc::hal

@@ -1,0 +1,254 @@
+// The firmware: boot, the control loop and its service thread, shutdown (DESIGN 4).
+//
+// init() (may allocate) registers parameters, arms the supervisor, opens the telemetry files
+// and creates the service thread. run() sets up real time where the board asks for it
+// (warning, not failing, where refused), enables the drives, seals the heap and runs the loop:
+// each tick sleeps to its absolute deadline on the board's clock (a simulated clock advances
+// the world there: lockstep) and runs the static task table
+//   sense      read joint state and wrench
+//   cameras    take any new frame from each camera
+//   requests   what the console asked for
+//   mission    the mission's step (or the enable, stop and hold logic around it)
+//   safety     the supervisor checks inputs and the command; faults stop or e-stop the robot
+//   actuate    the set-point to the drives, the gripper
+//   telemetry  one record into the ring (and the last-records ring kept for fault reports)
+//   publish    the console snapshot (50 Hz)
+// with per-task perf counters (runs, mean, max, overruns of the budget), a tick-time
+// histogram, wake-up jitter and deadline misses. The service thread, below the loop, drains
+// telemetry to telemetry.csv, writes fault reports, prints progress to stderr and serves the
+// console from the snapshot; the loop never waits for it, except on a simulated board, where
+// a full telemetry ring makes the loop wait so that no record is lost (determinism).
+// When the run ends the robot is stopped and disabled, the heap unsealed, the files closed and
+// summary.json written.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "console/backend.hpp"
+#include "console/console.hpp"
+#include "firmware/mission.hpp"
+#include "firmware/perf.hpp"
+#include "hal/hal.hpp"
+#include "robot/irb2000.hpp"
+#include "safety/last_records.hpp"
+#include "safety/params.hpp"
+#include "safety/supervisor.hpp"
+#include "telemetry/csv_writer.hpp"
+#include "telemetry/record.hpp"
+#include "telemetry/ring.hpp"
+
+namespace vgfc::firmware {
+
+enum class Phase : std::uint8_t { kBoot, kEnabling, kReady, kRunning, kStopping, kStopped };
+const char* toString(Phase p);
+
+// How a run ended, and its exit code (exit_codes.hpp).
+enum class Outcome : std::uint8_t { kNone, kDone, kFailed, kDevice, kEStop };  // in order of precedence
+const char* toString(Outcome o);
+int exitCode(Outcome o);
+
+struct FirmwareConfig {
+  std::string board_name = "?";
+  std::string mission_name;
+  std::string scene_name;
+  std::uint64_t seed = 1;
+  double enable_timeout_s = 5.0;
+  double max_time_s = 0.0;       // 0: none
+  bool realtime = false;         // lock memory, loop at SCHED_FIFO
+  bool trap_fp = false;          // FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW trap in the loop
+  bool auto_start = true;        // start the mission as soon as the drives are enabled
+  bool keep_serving = false;     // after the mission, hold and serve the console until it closes
+  bool quiet = false;            // no progress on stderr
+  double status_period_s = 1.0;  // wall time between status lines on stderr
+  std::string out_dir;           // telemetry.csv, summary.json, fault_records.csv ("": none)
+  JointLimits limits = irb2000Limits();
+  Irb2000Geometry geometry;
+};
+
+// Firmware parameters (registered by registerFirmwareParams).
+enum FirmwareParam : int { kLoopRateHz, kTelemetryDecimate, kForceFilter, kFirmwareParamCount };
+extern const safety::ParamDef kFirmwareParams[kFirmwareParamCount];
+// Init only: adds the firmware and safety groups (once). Returns false if the table refuses.
+bool registerFirmwareParams(safety::ParamTable* params);
+
+struct TaskStats {
+  const char* name;
+  int rate_hz;
+  int budget_us;
+  PerfCounter perf;
+};
+
+constexpr int kTaskCount = 8;
+constexpr std::size_t kTelemetryCapacity = 4096;
+constexpr std::size_t kLastRecords = 64;
+
+struct LoopSummary {
+  std::uint64_t ticks = 0;
+  double sim_time_s = 0.0;
+  std::uint64_t deadline_misses = 0;
+  double tick_mean_us = 0, tick_max_us = 0, tick_p99_us = 0, jitter_max_us = 0;
+  std::uint64_t heap_allocs_after_seal = 0;
+  std::uint64_t telemetry_rows = 0, telemetry_dropped = 0;
+};
+
+class Firmware : public console::ConsoleBackend {
+ public:
+  Firmware(const hal::Hal& hal, Mission* mission, safety::ParamTable* params, const FirmwareConfig& config);
+  ~Firmware() override;
+  Firmware(const Firmware&) = delete;
+  Firmware& operator=(const Firmware&) = delete;
+
+  // Init only. Returns 0, or an exit code with the reason in *error.
+  int init(std::string* error);
+  // Runs to the end; returns the exit code. The reason for a non-zero code is message().
+  int run();
+  const std::string& message() const { return message_; }
+
+  // After run().
+  Outcome outcome() const { return outcome_; }
+  const LoopSummary& summary() const { return loop_summary_; }
+  const safety::Supervisor& supervisor() const { return supervisor_; }
+  const std::array<TaskStats, kTaskCount>& tasks() const { return tasks_; }
+  Phase phase() const { return phase_; }
+  std::uint64_t ticks() const { return tick_; }
+
+  // ConsoleBackend (called from the service thread).
+  void snapshot(console::Snapshot* out) override;
+  console::RequestResult request(console::Request r) override;
+  safety::ParamTable* params() override { return params_; }
+  const char* version() const override;
+
+ private:
+  enum class StopKind : std::uint8_t { kRamp, kDrives, kDisabling };
+  struct Event {
+    hal::TimeNs t_ns = 0;
+    char text[200] = {};
+  };
+  struct TaskDef {
+    const char* name;
+    int rate_hz;  // 0: every tick
+    int budget_us;
+    void (Firmware::*run)();
+  };
+  static const TaskDef kTaskDefs[kTaskCount];
+
+  // The loop.
+  void tick();
+  void taskSense();
+  void taskCameras();
+  void taskRequests();
+  void taskMission();
+  void taskSafety();
+  void taskActuate();
+  void taskTelemetry();
+  void taskPublish();
+  TickInputs inputs() const;
+  void setPhase(Phase p);
+  void beginStop(StopKind kind, Outcome outcome);
+  void stopStep();
+  void act(safety::Action a);
+  void freezeFaultRecords();
+  void event(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+  void applyParams();
+  bool endOfRun();
+  console::RequestResult handle(console::Request r);
+  void resetPerf();
+
+  // The service thread.
+  void serviceMain();
+  void serviceOnce();
+  void statusLine();
+  void writeFaultReport();
+  void say(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+
+  // After the loop.
+  void writeSummary();
+
+  hal::Hal hal_;
+  Mission* mission_;
+  safety::ParamTable* params_;
+  FirmwareConfig config_;
+  Irb2000 robot_;
+  safety::Supervisor supervisor_;
+  int param_base_ = -1;
+  int stop_decel_param_ = -1;
+  std::uint64_t params_seen_ = ~0ull;
+
+  // Loop state.
+  double period_s_ = 0.004;
+  hal::TimeNs period_ns_ = 4'000'000;
+  hal::TimeNs t0_ns_ = 0, t_ns_ = 0, enable_start_ns_ = 0, stop_start_ns_ = 0;
+  std::uint64_t tick_ = 0;
+  Phase phase_ = Phase::kBoot;
+  Outcome outcome_ = Outcome::kNone;
+  StopKind stop_kind_ = StopKind::kRamp;
+  safety::Action handled_action_ = safety::Action::kNone;
+  bool start_requested_ = false;
+  bool mission_active_ = false;
+  int rest_ticks_ = 0;
+  hal::JointState joints_;
+  hal::WrenchSample wrench_;
+  hal::ForceStatus force_status_ = hal::ForceStatus::kStale;
+  std::array<hal::Frame, hal::kCameraCount> frames_{};
+  std::array<bool, hal::kCameraCount> new_frame_{};
+  std::array<bool, hal::kCameraCount> camera_error_{};
+  Joints q_cmd_ = Joints::Zero(), q_prev_ = Joints::Zero(), q_prev2_ = Joints::Zero();
+  Joints stop_velocity_ = Joints::Zero();
+  bool have_prev_ = false;
+  MissionOutput mission_out_;
+  bool gripper_closed_ = false;
+  int decimate_ = 1;
+  std::uint64_t last_ring_refusals_ = 0;
+  char stop_reason_[160] = {};
+
+  // Perf.
+  std::array<TaskStats, kTaskCount> tasks_{};
+  std::array<int, kTaskCount> dividers_{};
+  LatencyHistogram tick_hist_;
+  PerfCounter tick_perf_;
+  std::int64_t jitter_max_ns_ = 0;
+  std::uint64_t deadline_misses_ = 0;
+  int misses_in_row_ = 0;
+  float last_tick_us_ = 0.0f;
+
+  // Telemetry and reports.
+  telemetry::SpscRing<telemetry::Record, kTelemetryCapacity> ring_;
+  telemetry::SpscRing<Event, 64> events_;
+  safety::LastRecords<telemetry::Record, kLastRecords> last_records_;
+  std::array<telemetry::Record, kLastRecords> fault_records_{};
+  std::size_t fault_record_count_ = 0;
+  std::atomic<int> fault_report_state_{0};  // 0 none, 1 ready for the service thread, 2 written
+  safety::Fault fault_reported_;
+  telemetry::CsvWriter csv_;
+  telemetry::CsvWriter fault_csv_;
+  std::atomic<std::uint64_t> telemetry_rows_{0};
+  std::atomic<std::uint64_t> telemetry_dropped_{0};
+
+  // Console and service thread.
+  std::unique_ptr<console::Console> console_;
+  std::mutex snap_mutex_;
+  console::Snapshot snap_shared_;
+  console::Snapshot snap_local_;
+  std::mutex request_mutex_;
+  std::uint64_t request_id_ = 0, request_done_ = 0;
+  console::Request request_kind_ = console::Request::kPerfReset;
+  console::RequestResult request_result_;
+  std::atomic<bool> loop_running_{false};
+  std::atomic<bool> service_stop_{false};
+  std::atomic<bool> console_closed_{false};
+  std::thread service_;
+  std::int64_t last_status_wall_ns_ = 0;
+  bool finished_ = false;
+
+  std::string message_;
+  LoopSummary loop_summary_;
+  std::uint64_t heap_at_seal_ = 0;
+};
+
+}  // namespace vgfc::firmware

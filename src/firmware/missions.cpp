@@ -1,0 +1,28 @@
+// The built-in missions. Each is a static object: nothing is allocated to create one.
+#include "firmware/hold_mission.hpp"
+#include "firmware/mission.hpp"
+
+#include <cstring>
+
+namespace vgfc::firmware {
+namespace {
+HoldMission g_hold;
+struct Entry {
+  const char* name;
+  Mission* mission;
+};
+const Entry kMissions[] = {{"hold", &g_hold}};
+}  // namespace
+
+Mission* findMission(const char* name) {
+  for (const Entry& e : kMissions)
+    if (std::strcmp(e.name, name) == 0) return e.mission;
+  return nullptr;
+}
+
+// The thesis missions (calibrate, draw) join this table with the mission module; until then
+// the hold mission is the default.
+const char* defaultMissionName() { return "hold"; }
+const char* missionNames() { return "hold"; }
+
+}  // namespace vgfc::firmware

@@ -1,0 +1,139 @@
+#include "firmware/run.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "firmware/exit_codes.hpp"
+#include "firmware/firmware.hpp"
+#include "firmware/mission.hpp"
+
+namespace vgfc::firmware {
+namespace {
+
+int fail(int code, const std::string& message) {
+  std::fprintf(stderr, "vgfc: %s\n", message.c_str());
+  return code;
+}
+
+bool readFile(const std::string& path, std::string* text) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return false;
+  std::ostringstream s;
+  s << f.rdbuf();
+  *text = s.str();
+  return static_cast<bool>(f) || f.eof();
+}
+
+}  // namespace
+
+int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
+  Options options;
+  std::string error;
+  if (!parseOptions(argc, argv, &options, &error)) {
+    std::fprintf(stderr, "vgfc: %s\n%s", error.c_str(), usage());
+    return kExitBadInput;
+  }
+  if (options.help) {
+    std::fputs(usage(), stdout);
+    return kExitDone;
+  }
+  if (options.dump_scene) {
+    if (board.dump_scene == nullptr) return fail(kExitBadInput, std::string("--dump-scene: board ") + board.name + " has no scene");
+    const int code = board.dump_scene(options, &error);
+    if (code != kExitDone) return fail(code, error);
+    return code;
+  }
+
+  // The board file.
+  std::string text = board.board_file, origin = std::string("board/") + board.name + "/board.json (built in)";
+  if (!options.board_path.empty()) {
+    origin = options.board_path;
+    if (!readFile(options.board_path, &text)) return fail(kExitBadInput, options.board_path + ": cannot read the board file");
+  }
+  BoardConfig config;
+  if (!parseBoardConfig(text, origin, &config, &error)) return fail(kExitBadInput, error);
+
+  // Parameters: defaults, then the board file, then --param.
+  safety::ParamTable params;
+  if (!registerFirmwareParams(&params)) return fail(kExitBadInput, "the parameter table refused the firmware's parameters");
+  const std::string mission_name = options.mission.empty() ? defaultMissionName() : options.mission;
+  Mission* mission = findMission(mission_name.c_str());
+  if (mission == nullptr)
+    return fail(kExitBadInput, "--mission: unknown mission '" + mission_name + "' (built in: " + missionNames() + ")");
+  Irb2000 robot(Irb2000Geometry{}, config.limits);
+  MissionContext context;
+  context.params = &params;
+  context.robot = &robot;
+  context.limits = &config.limits;
+  context.seed = options.seed;
+  context.calib_path = options.calib_path;
+  context.scene_path = options.scene_path;
+  context.out_dir = options.out_dir;
+  if (!mission->init(context, &error)) return fail(kExitBadInput, error);
+  if (params.setByName("LOOP_RATE_HZ", config.rate_hz, true) != safety::ParamStatus::kOk ||
+      params.setByName("FORCE_FILTER", config.force.filter, true) != safety::ParamStatus::kOk)
+    return fail(kExitBadInput, origin + ": rate_hz or force_sensor.filter out of range");
+  for (const auto& [name, value] : config.params) {
+    const safety::ParamStatus s = params.setByName(name.c_str(), value, true);
+    if (s != safety::ParamStatus::kOk) {
+      const int i = params.find(name.c_str());
+      char range[64] = "";
+      if (i >= 0) std::snprintf(range, sizeof range, " [%g, %g]", params.def(i).min, params.def(i).max);
+      return fail(kExitBadInput, origin + ": params." + name + ": " + safety::toString(s) + range);
+    }
+  }
+  for (const auto& [name, value] : options.params) {
+    const safety::ParamStatus s = params.setFromText(name.c_str(), value.c_str(), true);
+    if (s != safety::ParamStatus::kOk) {
+      const int i = params.find(name.c_str());
+      char range[64] = "";
+      if (i >= 0) std::snprintf(range, sizeof range, " [%g, %g]", params.def(i).min, params.def(i).max);
+      return fail(kExitBadInput, "--param " + name + "=" + value + ": " + safety::toString(s) + range);
+    }
+  }
+  config.rate_hz = static_cast<int>(params.get(params.find("LOOP_RATE_HZ")));
+
+  // Devices.
+  hal::Hal hal;
+  const int open_code = board.open(config, options, &hal, &error);
+  if (open_code != kExitDone) {
+    board.close();
+    return fail(open_code, error);
+  }
+
+  FirmwareConfig fc;
+  fc.board_name = board.name;
+  fc.mission_name = mission->name();
+  fc.scene_name = options.scene_path.empty() ? board.name : options.scene_path;
+  fc.seed = options.seed;
+  fc.enable_timeout_s = config.enable_timeout_s;
+  fc.max_time_s = options.max_time_s;
+  fc.realtime = config.realtime;
+  fc.trap_fp = options.trap_fp;
+  fc.keep_serving = hal.console != nullptr;
+  fc.quiet = options.quiet;
+  fc.out_dir = options.out_dir;
+  fc.limits = config.limits;
+  if (!options.quiet)
+    std::fprintf(stderr, "vgfc: board %s, mission %s, %d Hz%s%s\n", board.name, mission->name(), config.rate_hz,
+                 hal.console ? ", console on " : "", hal.console ? hal.console->name() : "");
+  int code = kExitDone;
+  {
+    auto fw = std::make_unique<Firmware>(hal, mission, &params, fc);
+    code = fw->init(&error);
+    if (code != kExitDone) {
+      board.close();
+      return fail(code, error);
+    }
+    code = fw->run();
+    if (!options.quiet || code != kExitDone)
+      std::fprintf(stderr, "vgfc: %s (exit %d)\n", fw->message().empty() ? toString(fw->outcome()) : fw->message().c_str(),
+                   code);
+  }
+  board.close();
+  return code;
+}
+
+}  // namespace vgfc::firmware

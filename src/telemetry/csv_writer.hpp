@@ -1,0 +1,51 @@
+// Telemetry records to CSV (DESIGN 7.5 telemetry.csv): one header line naming every column
+// with its unit, one row per record. Numbers are written with std::to_chars (shortest exact
+// form, locale-free), so the same records give byte-identical files. It writes into a fixed
+// buffer and to the file descriptor with write(2): nothing allocates after open(). The file is
+// written as NAME.tmp and renamed on close(), so a crash never leaves a half-written NAME.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "telemetry/record.hpp"
+
+namespace vgfc::telemetry {
+
+class CsvWriter {
+ public:
+  static constexpr std::size_t kBufferBytes = 1 << 16;
+
+  CsvWriter() = default;
+  ~CsvWriter();
+  CsvWriter(const CsvWriter&) = delete;
+  CsvWriter& operator=(const CsvWriter&) = delete;
+
+  // Init only. mission_names: kMissionChannels column names (null entries: "m<i>").
+  bool open(const char* path, const char* const* mission_names, char* error, std::size_t n);
+  bool write(const Record& r);
+  // Flushes, closes and renames NAME.tmp to NAME. Returns false if any write failed.
+  bool close();
+  bool isOpen() const { return fd_ >= 0; }
+  std::uint64_t rows() const { return rows_; }
+
+  // The row of r (no newline) into buf; returns its length, 0 if it did not fit.
+  static std::size_t formatRow(const Record& r, char* buf, std::size_t n);
+  // The header line (no newline).
+  static std::size_t formatHeader(const char* const* mission_names, char* buf, std::size_t n);
+
+ private:
+  bool append(const char* s, std::size_t len);
+  bool flush();
+
+  int fd_ = -1;
+  bool failed_ = false;
+  std::uint64_t rows_ = 0;
+  std::size_t used_ = 0;
+  std::array<char, kBufferBytes> buffer_{};
+  char path_[512] = {};
+  char tmp_path_[520] = {};
+};
+
+}  // namespace vgfc::telemetry
