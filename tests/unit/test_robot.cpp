@@ -133,6 +133,7 @@ void roundTrip(const Irb2000& robot, int n, unsigned seed) {
   test::Rng rng(seed);
   const JointLimits& l = robot.limits();
   int solutions = 0, outside = 0;
+  double max_pos = 0.0, max_rot = 0.0;
   for (int i = 0; i < n; ++i) {
     const Joints q = randomReachableJoints(rng, robot);
     const Pose t = robot.forward(q);
@@ -145,6 +146,8 @@ void roundTrip(const Irb2000& robot, int n, unsigned seed) {
     int config_seen = 0;
     for (int k = 0; k < sols.count; ++k) {
       const Pose tk = robot.forward(sols.q[k]);
+      max_pos = std::max(max_pos, (tk.translation() - t.translation()).norm());
+      max_rot = std::max(max_rot, rotationError(tk, t));
       EXPECT_LT((tk.translation() - t.translation()).norm(), 1e-9) << sols.q[k].transpose();
       EXPECT_LT(rotationError(tk, t), 1e-9) << sols.q[k].transpose();
       bool really_within = sols.q[k].allFinite();
@@ -168,6 +171,8 @@ void roundTrip(const Irb2000& robot, int n, unsigned seed) {
     ASSERT_EQ(robot.inverse(t, q_near, &q_out), IkStatus::kOk);
     EXPECT_LT((q_out - q).cwiseAbs().maxCoeff(), 1e-7) << q.transpose() << "\n" << q_out.transpose();
   }
+  std::printf("%d poses: %d solutions (%d outside the limits); max error %.2e m, %.2e rad\n", n, solutions,
+              outside, max_pos, max_rot);
   // The arm has 8 solutions for most poses, some outside the limits.
   EXPECT_GT(solutions, 7 * n);
   EXPECT_GT(outside, n);
