@@ -479,12 +479,18 @@ TEST(Irb2000, WorkAreaWithTheToolDownIsComfortable) {
               area_margin / kDeg);
   EXPECT_GT(area_measure, 0.2);
   EXPECT_GT(area_margin, 20 * kDeg);
+  Joints q_stretched = Joints::Zero();
+  q_stretched(2) = l.min_rad(2);
+  std::printf("wrist centre reach from the shoulder at J3's limit: %.3f m; wrist centre to tool centre point %.3f m\n",
+              (robot.wristCentre(q_stretched) - Vec3(0, 0, robot.geometry().d1_m)).norm(),
+              (robot.forward(q_stretched).translation() - robot.wristCentre(q_stretched)).norm());
 }
 
 TEST(Irb2000, ThesisWhiteboardIsReachableWithTheToolDown) {
   // The board Z = -0.0478 X + 0.0155 Y + 1.237 (section 3.4), X 0.8-1.3 m, Y +-0.3 m.
   const Irb2000 robot;
   double measure = HUGE_VAL, margin = HUGE_VAL;
+  int limiting = 0;
   for (int ix = 0; ix <= 10; ++ix) {
     for (int iy = -6; iy <= 6; ++iy) {
       const double x = 0.8 + 0.05 * ix, y = 0.05 * iy;
@@ -496,12 +502,16 @@ TEST(Irb2000, ThesisWhiteboardIsReachableWithTheToolDown) {
       EXPECT_EQ(robot.configuration(q).index(), 0);
       measure = std::min(measure, robot.singularityMeasure(q));
       for (int j : {0, 1, 2, 4}) {
-        margin = std::min({margin, q(j) - robot.limits().min_rad(j), robot.limits().max_rad(j) - q(j)});
+        const double mj = std::min(q(j) - robot.limits().min_rad(j), robot.limits().max_rad(j) - q(j));
+        if (mj < margin) {
+          margin = mj;
+          limiting = j + 1;
+        }
       }
     }
   }
-  std::printf("thesis board, X 0.8-1.3 m, Y +-0.3 m: min measure %.3f m, min joint margin %.1f deg\n", measure,
-              margin / kDeg);
+  std::printf("thesis board, X 0.8-1.3 m, Y +-0.3 m: min measure %.3f m, min joint margin %.1f deg (J%d)\n",
+              measure, margin / kDeg, limiting);
   EXPECT_GT(measure, 0.05);
   EXPECT_GT(margin, 1 * kDeg);
 }
