@@ -119,7 +119,8 @@ void CanOpenJoints::resetFaults() {
   faults_ = JointFaults{};
   failure_[0] = '\0';
   reset_requested_ = true;
-  if (goal_ == Goal::kEnable) goal_ = Goal::kDisable;
+  reset_cycles_ = kResetCycles;
+  goal_ = Goal::kDisable;
 }
 
 JointPower CanOpenJoints::power() const {
@@ -255,7 +256,9 @@ void CanOpenJoints::read(JointState* state) {
     }
     if (phase_ == Phase::kRunning || phase_ == Phase::kEnabling) {
       if (d.cycles_without_feedback > config_.feedback_timeout_cycles) raise(kJointFeedbackLost, j);
-      if (d.state == State::kFault || d.state == State::kFaultReactionActive) raise(kJointDriveFault, j);
+      // While a fault reset is under way a drive may still report its old fault.
+      if ((d.state == State::kFault || d.state == State::kFaultReactionActive) && reset_cycles_ == 0)
+        raise(kJointDriveFault, j);
       if (phase_ == Phase::kRunning && goal_ == Goal::kEnable && d.state != State::kOperationEnabled)
         raise(kJointDriveFault, j);  // a drive dropped out of operation by itself
     }
@@ -398,6 +401,7 @@ bool CanOpenJoints::command(const Joints& q_rad) {
       ++d.cycles_without_feedback;
     }
     if (!any_fault_left) reset_requested_ = false;
+    if (reset_cycles_ > 0 && --reset_cycles_ == 0) reset_requested_ = false;  // a fault that stays is real
   }
   if (phase_ != Phase::kIdle) {
     if (bus_->send(canopen::syncFrame()) == CanIo::kError) raise(kJointBusError, -1);

@@ -102,6 +102,8 @@ class CanOpenJoints : public JointDrives {
   Phase phase_ = Phase::kIdle;
   Goal goal_ = Goal::kHold;
   bool reset_requested_ = false;
+  static constexpr int kResetCycles = 10;  // cycles a fault reset may take
+  int reset_cycles_ = 0;
   TimeNs phase_start_ns_ = 0;
   std::uint64_t cycles_ = 0;
   JointFaults faults_;

@@ -172,6 +172,10 @@ std::uint32_t FakeCia402Drive::sdoRead(std::uint16_t index, std::uint8_t sub, st
 void FakeCia402Drive::handleSdo(InprocBus& bus, const CanFrame& f) {
   if (nmt_ != NmtState::kPreOperational && nmt_ != NmtState::kOperational) return;
   const canopen::SdoMessage m = canopen::parseSdo(f, false);
+  if (refused_index_ != 0 && m.index == refused_index_) {
+    bus.transmit(canopen::sdoAbort(node_, m.index, m.sub, canopen::kAbortNoObject, true));
+    return;
+  }
   if (m.kind == canopen::SdoMessage::kDownload) {
     const std::uint32_t abort = sdoWrite(m.index, m.sub, m.value);
     bus.transmit(abort == 0 ? canopen::sdoDownloadAck(node_, m.index, m.sub)

@@ -53,6 +53,7 @@ class FakeCia402Drive : public CanNode {
   void injectEmcy(std::uint16_t emcy_code);   // EMCY only (a warning), state unchanged
   void silenceHeartbeat(bool silent) { hb_silent_ = silent; }
   void silence(bool silent) { silent_ = silent; }  // no frames at all (a dead drive)
+  void refuseSdo(std::uint16_t index) { refused_index_ = index; }  // abort any access to it
 
  private:
   void handleNmt(InprocBus& bus, const CanFrame& f);
@@ -102,6 +103,7 @@ class FakeCia402Drive : public CanNode {
   TimeNs sync_timeout_ns_ = 25 * kNsPerMs;
   std::uint16_t abort_option_ = 0;
   bool comm_lost_ = false;
+  std::uint16_t refused_index_ = 0;
   std::uint64_t syncs_ = 0;
   std::uint16_t pending_fault_ = 0;
   std::uint16_t pending_emcy_ = 0;

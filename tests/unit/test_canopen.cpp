@@ -1,0 +1,194 @@
+// CANopen framing, the CiA 402 state decoding and the drive count conversion, against bytes
+// and values worked out by hand from CiA 301 / CiA 402.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "hal/socketcan/canopen.hpp"
+#include "hal/socketcan/cia402.hpp"
+#include "hal/socketcan/drive_counts.hpp"
+#include "support/random.hpp"
+
+namespace vgfc {
+namespace {
+
+using namespace canopen;
+using hal::CanFrame;
+
+void expectBytes(const CanFrame& f, std::uint32_t id, std::initializer_list<int> bytes) {
+  EXPECT_EQ(f.id, id);
+  ASSERT_EQ(f.len, bytes.size());
+  int i = 0;
+  for (int b : bytes) EXPECT_EQ(f.data[i++], b) << "byte " << i - 1;
+}
+
+TEST(CanOpenFrames, NmtSyncHeartbeat) {
+  expectBytes(nmtFrame(NmtCommand::kStart, 0), 0x000, {0x01, 0x00});
+  expectBytes(nmtFrame(NmtCommand::kResetCommunication, 5), 0x000, {0x82, 0x05});
+  expectBytes(syncFrame(), 0x080, {});
+  expectBytes(heartbeatFrame(3, NmtState::kOperational), 0x703, {0x05});
+  expectBytes(heartbeatFrame(3, NmtState::kPreOperational), 0x703, {0x7F});
+}
+
+TEST(CanOpenFrames, SdoExpeditedDownloadBytes) {
+  // Write 0x6060:00 = 8 (one byte): command 0x2F, index little-endian.
+  expectBytes(sdoDownload(2, 0x6060, 0, 8, 1), 0x602, {0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0});
+  // Write 0x1017:00 = 20 ms (two bytes): 0x2B.
+  expectBytes(sdoDownload(1, 0x1017, 0, 20, 2), 0x601, {0x2B, 0x17, 0x10, 0x00, 20, 0, 0, 0});
+  // Write 0x1600:01 = 0x60400010 (four bytes): 0x23.
+  expectBytes(sdoDownload(6, 0x1600, 1, 0x60400010, 4), 0x606, {0x23, 0x00, 0x16, 0x01, 0x10, 0x00, 0x40, 0x60});
+  // Upload request and replies.
+  expectBytes(sdoUploadRequest(4, 0x6061, 0), 0x604, {0x40, 0x61, 0x60, 0x00, 0, 0, 0, 0});
+  expectBytes(sdoDownloadAck(4, 0x6060, 0), 0x584, {0x60, 0x60, 0x60, 0x00, 0, 0, 0, 0});
+  expectBytes(sdoUploadReply(4, 0x6061, 0, 8, 1), 0x584, {0x4F, 0x61, 0x60, 0x00, 8, 0, 0, 0});
+  expectBytes(sdoAbort(4, 0x1600, 1, kAbortCannotMap, true), 0x584, {0x80, 0x00, 0x16, 0x01, 0x41, 0x00, 0x04, 0x06});
+}
+
+TEST(CanOpenFrames, SdoParseRoundTrip) {
+  for (int size = 1; size <= 4; ++size) {
+    const std::uint32_t v = 0xA1B2C3D4u;
+    const SdoMessage m = parseSdo(sdoDownload(9, 0x2000, 3, v, size), false);
+    EXPECT_EQ(m.kind, SdoMessage::kDownload);
+    EXPECT_EQ(m.index, 0x2000);
+    EXPECT_EQ(m.sub, 3);
+    EXPECT_EQ(m.size_bytes, size);
+    EXPECT_EQ(m.value, size == 4 ? v : v & ((1u << (8 * size)) - 1));
+    const SdoMessage r = parseSdo(sdoUploadReply(9, 0x2000, 3, v, size), true);
+    EXPECT_EQ(r.kind, SdoMessage::kUploadReply);
+    EXPECT_EQ(r.value, m.value);
+  }
+  EXPECT_EQ(parseSdo(sdoAbort(1, 0x6060, 0, kAbortRange, true), true).kind, SdoMessage::kAbort);
+  EXPECT_EQ(parseSdo(sdoAbort(1, 0x6060, 0, kAbortRange, true), true).value, kAbortRange);
+  EXPECT_EQ(parseSdo(sdoDownloadAck(1, 0x6060, 0), true).kind, SdoMessage::kDownloadAck);
+  CanFrame short_frame = sdoDownloadAck(1, 0x6060, 0);
+  short_frame.len = 4;
+  EXPECT_EQ(parseSdo(short_frame, true).kind, SdoMessage::kInvalid);
+}
+
+TEST(CanOpenFrames, EmcyAndPdos) {
+  const CanFrame e = emcyFrame(3, {0x8611, 0x81});
+  expectBytes(e, 0x083, {0x11, 0x86, 0x81, 0, 0, 0, 0, 0});
+  Emcy back;
+  ASSERT_TRUE(parseEmcy(e, &back));
+  EXPECT_EQ(back.code, 0x8611);
+  EXPECT_EQ(back.error_register, 0x81);
+
+  // RPDO1: controlword 0x000F, target -2 (0xFFFFFFFE).
+  expectBytes(encode(2, Rpdo1{0x000F, -2}), 0x202, {0x0F, 0x00, 0xFE, 0xFF, 0xFF, 0xFF});
+  // TPDO1: statusword 0x1237, position 0x01020304.
+  expectBytes(encode(2, Tpdo1{0x1237, 0x01020304}), 0x182, {0x37, 0x12, 0x04, 0x03, 0x02, 0x01});
+  // TPDO2: velocity -1000, torque -5.
+  expectBytes(encode(2, Tpdo2{-1000, -5}), 0x282, {0x18, 0xFC, 0xFF, 0xFF, 0xFB, 0xFF});
+  Rpdo1 r;
+  ASSERT_TRUE(decode(encode(1, Rpdo1{0x1234, std::numeric_limits<std::int32_t>::min()}), &r));
+  EXPECT_EQ(r.controlword, 0x1234);
+  EXPECT_EQ(r.target_counts, std::numeric_limits<std::int32_t>::min());
+  Tpdo1 t;
+  ASSERT_TRUE(decode(encode(1, Tpdo1{0x0627, std::numeric_limits<std::int32_t>::max()}), &t));
+  EXPECT_EQ(t.position_counts, std::numeric_limits<std::int32_t>::max());
+  Tpdo2 t2;
+  CanFrame bad = encode(1, Tpdo2{1, 2});
+  bad.len = 5;
+  EXPECT_FALSE(decode(bad, &t2));
+  EXPECT_EQ(mapEntry(0x607A, 0, 32), 0x607A0020u);
+}
+
+TEST(Cia402, DecodeEveryStateAndIgnoredBits) {
+  using cia402::State;
+  struct Case {
+    std::uint16_t sw;
+    State s;
+  };
+  const Case cases[] = {
+      {0x0000, State::kNotReadyToSwitchOn}, {0x0020, State::kNotReadyToSwitchOn}, {0x0040, State::kSwitchOnDisabled},
+      {0x0060, State::kSwitchOnDisabled},   {0x0021, State::kReadyToSwitchOn},    {0x0023, State::kSwitchedOn},
+      {0x0027, State::kOperationEnabled},   {0x0007, State::kQuickStopActive},    {0x000F, State::kFaultReactionActive},
+      {0x002F, State::kFaultReactionActive}, {0x0008, State::kFault},             {0x0028, State::kFault},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(cia402::decode(c.sw), c.s) << std::hex << c.sw;
+    // Bits 4, 7 and 8-15 (voltage, warning, manufacturer/mode bits) never change the state.
+    EXPECT_EQ(cia402::decode(static_cast<std::uint16_t>(c.sw | 0xFF90)), c.s) << std::hex << c.sw;
+    EXPECT_EQ(cia402::decode(cia402::statusword(c.s)), c.s);
+  }
+}
+
+TEST(Cia402, ControlwordsWalkToOperationEnabled) {
+  using cia402::Goal;
+  using cia402::State;
+  EXPECT_EQ(cia402::controlwordToward(State::kSwitchOnDisabled, Goal::kOperationEnabled, 0), 0x0006);
+  EXPECT_EQ(cia402::controlwordToward(State::kReadyToSwitchOn, Goal::kOperationEnabled, 0x06), 0x0007);
+  EXPECT_EQ(cia402::controlwordToward(State::kSwitchedOn, Goal::kOperationEnabled, 0x07), 0x000F);
+  EXPECT_EQ(cia402::controlwordToward(State::kOperationEnabled, Goal::kOperationEnabled, 0x0F), 0x000F);
+  EXPECT_EQ(cia402::controlwordToward(State::kOperationEnabled, Goal::kQuickStop, 0x0F), 0x0002);
+  EXPECT_EQ(cia402::controlwordToward(State::kOperationEnabled, Goal::kDisabled, 0x0F), 0x0000);
+  // A fault reset is a rising edge of bit 7.
+  EXPECT_EQ(cia402::controlwordToward(State::kFault, Goal::kOperationEnabled, 0x0000), 0x0080);
+  EXPECT_EQ(cia402::controlwordToward(State::kFault, Goal::kOperationEnabled, 0x0080), 0x0000);
+  EXPECT_EQ(cia402::controlwordToward(State::kFault, Goal::kQuickStop, 0x0000), 0x0000);
+}
+
+TEST(DriveCounts, RoundTripIsExactForEveryCount) {
+  const hal::CountScale scales[] = {{16777216 / (2 * std::numbers::pi), 0},
+                                    {1e5, -123456},
+                                    {2.5, std::numeric_limits<std::int32_t>::max()},
+                                    {3e8, std::numeric_limits<std::int32_t>::min()}};
+  test::Rng rng(7);
+  for (const hal::CountScale& s : scales) {
+    ASSERT_TRUE(hal::validScale(s));
+    std::int32_t edge[] = {std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max(), 0, -1, 1,
+                           s.zero_counts};
+    for (std::int32_t c : edge) {
+      std::int32_t back = 7;
+      ASSERT_EQ(hal::radToCounts(hal::countsToRad(c, s), s, &back), hal::CountStatus::kOk) << c;
+      EXPECT_EQ(back, c);
+    }
+    for (int i = 0; i < 20000; ++i) {
+      const auto c = static_cast<std::int32_t>(rng.integer(std::numeric_limits<std::int32_t>::min(),
+                                                           std::numeric_limits<std::int32_t>::max()));
+      std::int32_t back = 0;
+      ASSERT_EQ(hal::radToCounts(hal::countsToRad(c, s), s, &back), hal::CountStatus::kOk);
+      ASSERT_EQ(back, c);
+      std::int32_t v = 0;
+      ASSERT_EQ(hal::radPerSToCounts(hal::countsToRadPerS(c, s), s, &v), hal::CountStatus::kOk);
+      ASSERT_EQ(v, c);
+    }
+  }
+}
+
+TEST(DriveCounts, HandValuesRoundingAndSaturation) {
+  const hal::CountScale s{1000.0, 500};
+  std::int32_t c = 0;
+  EXPECT_EQ(hal::radToCounts(1.0, s, &c), hal::CountStatus::kOk);
+  EXPECT_EQ(c, 1500);
+  EXPECT_EQ(hal::radToCounts(-0.0014, s, &c), hal::CountStatus::kOk);
+  EXPECT_EQ(c, 499);  // 500 - 1.4 -> 498.6 -> 499
+  EXPECT_EQ(hal::radToCounts(0.0005, s, &c), hal::CountStatus::kOk);
+  EXPECT_EQ(c, 501);  // halves round away from zero
+  EXPECT_DOUBLE_EQ(hal::countsToRad(1500, s), 1.0);
+  // Saturation at the type limits, with the status saying so.
+  EXPECT_EQ(hal::radToCounts(3e6, s, &c), hal::CountStatus::kSaturated);
+  EXPECT_EQ(c, std::numeric_limits<std::int32_t>::max());
+  EXPECT_EQ(hal::radToCounts(-3e6, s, &c), hal::CountStatus::kSaturated);
+  EXPECT_EQ(c, std::numeric_limits<std::int32_t>::min());
+  // The last representable counts are not saturated.
+  EXPECT_EQ(hal::radToCounts((2147483647.0 - 500) / 1000.0, s, &c), hal::CountStatus::kOk);
+  EXPECT_EQ(c, std::numeric_limits<std::int32_t>::max());
+  EXPECT_EQ(hal::radPerSToCounts(1e300, s, &c), hal::CountStatus::kSaturated);
+  EXPECT_EQ(c, std::numeric_limits<std::int32_t>::max());
+  // Not finite: refused, output untouched.
+  c = 42;
+  EXPECT_EQ(hal::radToCounts(std::nan(""), s, &c), hal::CountStatus::kNotFinite);
+  EXPECT_EQ(hal::radToCounts(INFINITY, s, &c), hal::CountStatus::kNotFinite);
+  EXPECT_EQ(hal::radPerSToCounts(-INFINITY, s, &c), hal::CountStatus::kNotFinite);
+  EXPECT_EQ(c, 42);
+  EXPECT_FALSE(hal::validScale({0.0, 0}));
+  EXPECT_FALSE(hal::validScale({-1.0, 0}));
+  EXPECT_FALSE(hal::validScale({4e8, 0}));  // a turn would not fit 32 bits
+  EXPECT_FALSE(hal::validScale({std::nan(""), 0}));
+}
+
+}  // namespace
+}  // namespace vgfc

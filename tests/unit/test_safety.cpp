@@ -1,0 +1,277 @@
+// The parameter table and the safety supervisor: every check fires on its cause and only then,
+// faults latch with severity and action, and a check allocates nothing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "base/heap.hpp"
+#include "safety/last_records.hpp"
+#include "safety/params.hpp"
+#include "safety/supervisor.hpp"
+
+namespace vgfc::safety {
+namespace {
+
+constexpr ParamDef kTest[] = {
+    {"T_GAIN", ParamType::kFloat, 0.0, 10.0, 1.5, "1/s", "a gain", false},
+    {"T_COUNT", ParamType::kInt, 1, 100, 5, "", "a count", false},
+    {"T_FLAG", ParamType::kBool, 0, 1, 0, "", "a flag", false},
+    {"T_RATE", ParamType::kInt, 1, 1000, 250, "Hz", "a boot-only rate", true},
+};
+
+TEST(Params, AddFindSetAndRefuse) {
+  ParamTable t;
+  ASSERT_EQ(t.add(kTest, 4), 0);
+  EXPECT_EQ(t.add(kTest, 1), -1);  // duplicate
+  EXPECT_EQ(t.find("T_COUNT"), 1);
+  EXPECT_EQ(t.find("t_count"), -1);
+  EXPECT_DOUBLE_EQ(t.get(0), 1.5);
+  const std::uint64_t v0 = t.version();
+  EXPECT_EQ(t.setFromText("T_GAIN", "2.25", false), ParamStatus::kOk);
+  EXPECT_DOUBLE_EQ(t.get(0), 2.25);
+  EXPECT_GT(t.version(), v0);
+  EXPECT_EQ(t.setFromText("T_GAIN", "10.5", false), ParamStatus::kOutOfRange);
+  EXPECT_EQ(t.setFromText("T_GAIN", "-0.1", false), ParamStatus::kOutOfRange);
+  EXPECT_EQ(t.setFromText("T_GAIN", "nan", false), ParamStatus::kNotANumber);
+  EXPECT_EQ(t.setFromText("T_GAIN", "inf", false), ParamStatus::kNotANumber);
+  EXPECT_EQ(t.setFromText("T_GAIN", "0x3", false), ParamStatus::kNotANumber);
+  EXPECT_EQ(t.setFromText("T_GAIN", "1.0abc", false), ParamStatus::kNotANumber);
+  EXPECT_EQ(t.setFromText("T_GAIN", "", false), ParamStatus::kNotANumber);
+  EXPECT_EQ(t.setFromText("T_GAIN", "1e400", false), ParamStatus::kNotANumber);
+  EXPECT_DOUBLE_EQ(t.get(0), 2.25);  // nothing changed by the refusals
+  EXPECT_EQ(t.setFromText("T_COUNT", "7.5", false), ParamStatus::kNotANumber);
+  EXPECT_EQ(t.setFromText("T_COUNT", "7", false), ParamStatus::kOk);
+  EXPECT_EQ(t.setFromText("T_FLAG", "true", false), ParamStatus::kOk);
+  EXPECT_DOUBLE_EQ(t.get(2), 1.0);
+  EXPECT_EQ(t.setFromText("T_FLAG", "2", false), ParamStatus::kNotANumber);
+  EXPECT_EQ(t.setFromText("T_RATE", "15", false), ParamStatus::kReadOnly);
+  EXPECT_EQ(t.setFromText("T_RATE", "15", true), ParamStatus::kOk);
+  EXPECT_EQ(t.setFromText("NOPE", "1", true), ParamStatus::kUnknown);
+  char buf[32];
+  t.format(0, buf, sizeof buf);
+  EXPECT_STREQ(buf, "2.25");
+  t.format(1, buf, sizeof buf);
+  EXPECT_STREQ(buf, "7");
+  t.format(2, buf, sizeof buf);
+  EXPECT_STREQ(buf, "true");
+  t.resetDefaults();
+  EXPECT_DOUBLE_EQ(t.get(3), 250.0);
+}
+
+TEST(Params, RejectsMalformedDefinitions) {
+  ParamTable t;
+  constexpr ParamDef bad_name[] = {{"lower", ParamType::kFloat, 0, 1, 0, "", "", false}};
+  constexpr ParamDef long_name[] = {{"A_NAME_LONGER_THAN_16", ParamType::kFloat, 0, 1, 0, "", "", false}};
+  constexpr ParamDef bad_default[] = {{"X_D", ParamType::kFloat, 0, 1, 2, "", "", false}};
+  constexpr ParamDef bad_int[] = {{"X_I", ParamType::kInt, 0, 10, 2.5, "", "", false}};
+  EXPECT_EQ(t.add(bad_name, 1), -1);
+  EXPECT_EQ(t.add(long_name, 1), -1);
+  EXPECT_EQ(t.add(bad_default, 1), -1);
+  EXPECT_EQ(t.add(bad_int, 1), -1);
+  EXPECT_EQ(t.size(), 0);
+}
+
+class SupervisorTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(sup.init(&params, robot.limits(), &robot));
+    q << 0.1, 0.3, 0.2, 0.0, 0.8, 0.0;
+    q_prev = q;
+    in.now_ns = 1'000'000'000;
+    in.tick = 250;
+    in.dt_s = 0.004;
+    in.commanding = true;
+    in.q_cmd = &q;
+    in.q_prev_cmd = &q_prev;
+    in.power = hal::JointPower::kEnabled;
+    wrench.force_n = Vec3(1, 2, -3);
+    in.wrench = &wrench;
+    sup.arm(in.now_ns);
+    ASSERT_EQ(sup.check(in), Action::kNone);
+    ASSERT_FALSE(sup.latched());
+  }
+  void next() {
+    in.now_ns += 4'000'000;
+    ++in.tick;
+  }
+  ParamTable params;
+  Irb2000 robot;
+  Supervisor sup;
+  Joints q, q_prev;
+  hal::WrenchSample wrench;
+  SupervisorInputs in;
+};
+
+TEST_F(SupervisorTest, NanCommandStopsSmoothly) {
+  q[2] = std::nan("");
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kCommandNotFinite);
+  EXPECT_EQ(sup.cause().joint, 2);
+  EXPECT_EQ(sup.cause().severity, Severity::kStop);
+  EXPECT_NE(std::string(sup.cause().detail).find("joint 3"), std::string::npos) << sup.cause().detail;
+  // Even when not commanding (the robot not enabled) a NaN is refused.
+  sup.reset();
+  in.commanding = false;
+  q[0] = INFINITY;
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+}
+
+TEST_F(SupervisorTest, JointLimitWithMargin) {
+  const double max = robot.limits().max_rad[4];
+  const double margin = params.get(params.find("SAFE_JLIM_MARGIN")) * std::numbers::pi / 180;
+  q[4] = max - margin * 0.5;
+  q_prev = q;
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kJointLimit);
+  EXPECT_EQ(sup.cause().joint, 4);
+  EXPECT_DOUBLE_EQ(sup.cause().limit, max - margin);
+  sup.reset();
+  q[4] = max - margin * 1.5;
+  q_prev = q;
+  EXPECT_EQ(sup.check(in), Action::kNone);
+}
+
+TEST_F(SupervisorTest, JointSpeed) {
+  const double max = params.get(params.find("SAFE_SPEED_SCALE")) * robot.limits().max_speed_rad_s[0];
+  q[0] = q_prev[0] + 0.99 * max * in.dt_s;
+  EXPECT_EQ(sup.check(in), Action::kNone);
+  q[0] = q_prev[0] + 1.01 * max * in.dt_s;
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kJointSpeed);
+  EXPECT_EQ(sup.cause().joint, 0);
+}
+
+TEST_F(SupervisorTest, WorkspaceBoxOnTheForwardKinematics) {
+  const Vec3 p = robot.forward(q).translation();
+  ASSERT_EQ(params.setByName("SAFE_WS_ZMAX", p.z() - 0.01, false), ParamStatus::kOk);
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kWorkspace);
+  EXPECT_NEAR(sup.cause().value, p.z(), 1e-12);
+  sup.reset();
+  ASSERT_EQ(params.setByName("SAFE_WS_ZMAX", p.z() + 0.01, false), ParamStatus::kOk);
+  EXPECT_EQ(sup.check(in), Action::kNone);
+}
+
+TEST_F(SupervisorTest, ForceBeyondTheLimitTripsTheEStop) {
+  const double limit = params.get(params.find("SAFE_FORCE_MAX"));
+  wrench.force_n = Vec3(0, 0, -limit * 0.99);
+  EXPECT_EQ(sup.check(in), Action::kNone);
+  wrench.force_n = Vec3(0, limit * 0.6, -limit * 0.9);  // |F| = 1.08 limit
+  EXPECT_EQ(sup.check(in), Action::kEStop);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kForceLimit);
+  EXPECT_EQ(sup.cause().severity, Severity::kEStop);
+  EXPECT_NE(std::string(sup.cause().detail).find("|F|"), std::string::npos);
+  // Once latched, a later stop fault keeps the e-stop and the first cause.
+  q[1] = std::nan("");
+  EXPECT_EQ(sup.check(in), Action::kEStop);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kForceLimit);
+  EXPECT_TRUE(sup.mask() & bit(FaultKind::kCommandNotFinite));
+}
+
+TEST_F(SupervisorTest, StopFaultEscalatesToEStop) {
+  q[1] = std::nan("");
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  q[1] = 0.3;
+  wrench.saturated_mask = 0x04;
+  EXPECT_EQ(sup.check(in), Action::kEStop);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kCommandNotFinite);  // the first cause stays
+}
+
+TEST_F(SupervisorTest, ForceSensorErrorAndWatchdog) {
+  in.force_status = hal::ForceStatus::kSensorError;
+  wrench.error_word = 0x8000;
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kForceSensor);
+  sup.reset();
+  sup.arm(in.now_ns);
+  in.force_status = hal::ForceStatus::kStale;
+  const double wd_ms = params.get(params.find("SAFE_FORCE_WD_MS"));
+  int ticks = 0;
+  while (sup.check(in) == Action::kNone && ticks < 100) {
+    next();
+    ++ticks;
+  }
+  EXPECT_EQ(sup.cause().kind, FaultKind::kForceWatchdog);
+  EXPECT_EQ(ticks, static_cast<int>(wd_ms / 4) + 1);  // the first tick strictly beyond the limit
+}
+
+TEST_F(SupervisorTest, CameraWatchdogOnlyWhenRequired) {
+  for (int i = 0; i < 200; ++i) {
+    next();
+    ASSERT_EQ(sup.check(in), Action::kNone);  // no frames, but not required
+  }
+  in.cameras_required = true;
+  const double wd_ms = params.get(params.find("SAFE_CAM_WD_MS"));
+  int ticks = 0;
+  while (sup.check(in) == Action::kNone && ticks < 1000) {
+    next();
+    in.new_frame[0] = true;  // camera 1 delivers, camera 2 does not
+    ++ticks;
+  }
+  EXPECT_EQ(sup.cause().kind, FaultKind::kCameraWatchdog);
+  EXPECT_NE(std::string(sup.cause().detail).find("camera 2"), std::string::npos) << sup.cause().detail;
+  EXPECT_NEAR(ticks * 4.0, wd_ms, 4.0);
+  sup.reset();
+  in.cameras_required = false;
+  in.camera_error[0] = true;
+  EXPECT_EQ(sup.check(in), Action::kNone);  // a failed read is a warning
+  EXPECT_EQ(sup.last().kind, FaultKind::kCameraError);
+  EXPECT_GT(sup.warnings(), 0u);
+}
+
+TEST_F(SupervisorTest, DriveAndBusFaultsQuickStop) {
+  struct Case {
+    std::uint32_t bit;
+    FaultKind kind;
+  };
+  const Case cases[] = {{hal::kJointHeartbeatLost, FaultKind::kHeartbeatLost},
+                        {hal::kJointEmergency, FaultKind::kDriveEmergency},
+                        {hal::kJointDriveFault, FaultKind::kDriveFault},
+                        {hal::kJointBusOff, FaultKind::kBusOff},
+                        {hal::kJointFeedbackLost, FaultKind::kDriveFeedbackLost}};
+  for (const Case& c : cases) {
+    sup.reset();
+    in.joint_faults = hal::JointFaults{c.bit, 1u << 3, 0x2310, 0x01};
+    EXPECT_EQ(sup.check(in), Action::kStopDrives) << toString(c.kind);
+    EXPECT_EQ(sup.cause().kind, c.kind);
+    if (c.kind != FaultKind::kBusOff) {
+      EXPECT_EQ(sup.cause().joint, 3);
+    }
+  }
+  EXPECT_EQ(severityOf(FaultKind::kBusOff), Severity::kStop);
+}
+
+TEST_F(SupervisorTest, DeadlineMisses) {
+  in.deadline_misses_in_row = static_cast<int>(params.get(params.find("SAFE_MISS_MAX")));
+  EXPECT_EQ(sup.check(in), Action::kNone);
+  ++in.deadline_misses_in_row;
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kDeadline);
+}
+
+TEST_F(SupervisorTest, CheckAllocatesNothingEvenWhenItLatches) {
+  heap::Probe probe;
+  for (int i = 0; i < 1000; ++i) {
+    next();
+    sup.check(in);
+  }
+  wrench.force_n = Vec3(0, 0, 1e4);
+  q[0] = std::nan("");
+  sup.check(in);
+  EXPECT_TRUE(sup.latched());
+  EXPECT_EQ(probe.count(), 0u);
+}
+
+TEST(LastRecords, KeepsTheNewestOldestFirst) {
+  LastRecords<int, 4> ring;
+  std::array<int, 4> out{};
+  EXPECT_EQ(ring.copyOldestFirst(&out), 0u);
+  for (int i = 1; i <= 6; ++i) ring.push(i);
+  ASSERT_EQ(ring.copyOldestFirst(&out), 4u);
+  EXPECT_EQ(out, (std::array<int, 4>{3, 4, 5, 6}));
+}
+
+}  // namespace
+}  // namespace vgfc::safety
