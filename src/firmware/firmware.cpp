@@ -504,7 +504,8 @@ void Firmware::taskTelemetry() {
     r.torque_nm[static_cast<std::size_t>(a)] = wrench_.torque_nm[a];
   }
   for (int k = 0; k < hal::kCameraCount; ++k) r.frame_seq[static_cast<std::size_t>(k)] = frames_[static_cast<std::size_t>(k)].sequence;
-  r.tick_us = last_tick_us_;
+  // CPU time is not part of a simulated run's telemetry: that stays byte-identical run to run.
+  r.tick_us = hal_.clock->simulated() ? 0.0f : last_tick_us_;
   if (phase_ == Phase::kRunning) r.mission = mission_out_.channels;
   last_records_.push(r);
   if (tick_ % static_cast<std::uint64_t>(decimate_) != 0) return;

@@ -60,6 +60,7 @@ void Supervisor::refresh() {
   force_timeout_ns_ = static_cast<hal::TimeNs>(p(kSafeForceWatchdog) * 1e6);
   camera_timeout_ns_ = static_cast<hal::TimeNs>(p(kSafeCameraWatchdog) * 1e6);
   miss_max_ = static_cast<int>(p(kSafeMissMax));
+  stop_decel_ = p(kSafeStopDecel);
 }
 
 void Supervisor::arm(hal::TimeNs now_ns) {
@@ -118,12 +119,17 @@ void Supervisor::checkCommand(const SupervisorInputs& in) {
     }
   }
   if (!in.commanding) return;
+  // The range check includes the braking distance v |v| / (2 a) at the smooth-stop deceleration,
+  // so a stop decided now still ends inside the range.
   for (int j = 0; j < 6; ++j) {
     const double lo = limits_.min_rad[j] + margin_rad_, hi = limits_.max_rad[j] - margin_rad_;
-    if (q[j] < lo || q[j] > hi) {
-      latch(FaultKind::kJointLimit, in, q[j], q[j] < lo ? lo : hi, j,
-            "joint %d set-point %.2f deg outside [%.2f, %.2f] deg", j + 1, q[j] * 180 / std::numbers::pi,
-            lo * 180 / std::numbers::pi, hi * 180 / std::numbers::pi);
+    const double v = in.q_prev_cmd != nullptr && in.dt_s > 0.0 ? (q[j] - (*in.q_prev_cmd)[j]) / in.dt_s : 0.0;
+    const double q_stop = q[j] + v * std::fabs(v) / (2.0 * stop_decel_);
+    if (q[j] < lo || q[j] > hi || q_stop < lo || q_stop > hi) {
+      const double at = q[j] < lo || q[j] > hi ? q[j] : q_stop;
+      latch(FaultKind::kJointLimit, in, at, at < lo ? lo : hi, j,
+            "joint %d %s %.2f deg outside [%.2f, %.2f] deg", j + 1, at == q[j] ? "set-point" : "stopping point",
+            at * 180 / std::numbers::pi, lo * 180 / std::numbers::pi, hi * 180 / std::numbers::pi);
       break;
     }
   }

@@ -1,6 +1,7 @@
 // The safety supervisor: every tick's inputs and every joint command pass it before anything
 // reaches an actuator. It checks
-//   the command: finite; within the joint range minus a margin; joint speeds (the step from the
+//   the command: finite; within the joint range minus a margin, braking distance at the
+//     smooth-stop deceleration included; joint speeds (the step from the
 //     previous set-point over the tick) within a fraction of the speed limits; the commanded
 //     tool point (forward kinematics) inside the workspace box;
 //   the force sensor: |F| and |M| within their limits, no saturation, no sensor error, a fresh
@@ -89,6 +90,7 @@ class Supervisor {
   Vec3 ws_min_ = Vec3::Zero(), ws_max_ = Vec3::Zero();
   hal::TimeNs force_timeout_ns_ = 0, camera_timeout_ns_ = 0;
   int miss_max_ = 0;
+  double stop_decel_ = 1.0;
 
   hal::TimeNs last_wrench_ns_ = 0;
   std::array<hal::TimeNs, hal::kCameraCount> last_frame_ns_{};

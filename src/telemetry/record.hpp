@@ -26,7 +26,7 @@ struct Record {
   std::array<double, 3> force_n{};
   std::array<double, 3> torque_nm{};
   std::array<std::uint32_t, 2> frame_seq{};
-  float tick_us = 0.0f;         // CPU time of the previous tick's tasks
+  float tick_us = 0.0f;         // CPU time of the previous tick's tasks (0 on simulated boards)
   std::array<double, kMissionChannels> mission{};
 };
 

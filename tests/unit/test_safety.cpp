@@ -133,6 +133,23 @@ TEST_F(SupervisorTest, JointLimitWithMargin) {
   EXPECT_EQ(sup.check(in), Action::kNone);
 }
 
+TEST_F(SupervisorTest, JointLimitIncludesTheBrakingDistance) {
+  const double hi = robot.limits().max_rad[2] - params.get(params.find("SAFE_JLIM_MARGIN")) * std::numbers::pi / 180;
+  const double decel = params.get(params.find("SAFE_STOP_DECEL"));
+  const double v = 1.0;  // rad/s towards the limit: braking distance v^2 / 2a
+  const double d = v * v / (2 * decel);
+  q[2] = hi - 1.1 * d;
+  q_prev = q;
+  q_prev[2] -= v * in.dt_s;
+  ASSERT_LT(v, params.get(params.find("SAFE_SPEED_SCALE")) * robot.limits().max_speed_rad_s[2]);
+  EXPECT_EQ(sup.check(in), Action::kNone);
+  q[2] = hi - 0.9 * d;
+  q_prev[2] = q[2] - v * in.dt_s;
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kJointLimit);
+  EXPECT_NE(std::string(sup.cause().detail).find("stopping point"), std::string::npos) << sup.cause().detail;
+}
+
 TEST_F(SupervisorTest, JointSpeed) {
   const double max = params.get(params.find("SAFE_SPEED_SCALE")) * robot.limits().max_speed_rad_s[0];
   q[0] = q_prev[0] + 0.99 * max * in.dt_s;

@@ -1,0 +1,131 @@
+// The real board's host pieces on a machine without the devices: the clock sleeps to absolute
+// deadlines, real-time setup reports what it got, a serial port opens on a terminal, and every
+// missing device fails with a message that names it.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <pthread.h>
+#include <sys/mman.h>
+#include <string>
+#include <unistd.h>
+
+#include "hal/dc1394/dc1394_camera.hpp"
+#include "hal/jr3/jr3_pci.hpp"
+#include "hal/posix/console_ports.hpp"
+#include "hal/posix/fd_port.hpp"
+#include "hal/posix/gpio_line.hpp"
+#include "hal/posix/posix_clock.hpp"
+#include "hal/posix/posix_platform.hpp"
+#include "hal/socketcan/socketcan_bus.hpp"
+
+namespace vgfc::hal {
+namespace {
+
+TEST(MonotonicClock, SleepsToAbsoluteDeadlines) {
+  MonotonicClock clock;
+  EXPECT_FALSE(clock.simulated());
+  const TimeNs start = clock.now();
+  TimeNs deadline = start;
+  for (int i = 0; i < 20; ++i) {
+    deadline += 2 * kNsPerMs;
+    clock.sleepUntil(deadline);
+    ASSERT_GE(clock.now(), deadline);
+  }
+  // Absolute deadlines do not accumulate the loop's own time: 20 periods take 40 ms plus the
+  // last wake-up's lateness, not 20 of them.
+  const TimeNs total = clock.now() - start;
+  EXPECT_GE(total, 40 * kNsPerMs);
+  EXPECT_LT(total, 40 * kNsPerMs + 20 * kNsPerMs);
+  clock.sleepUntil(start);  // in the past: returns at once
+}
+
+TEST(PosixPlatform, ReportsWhatItGot) {
+  PosixPlatform p;
+  const RealtimeResult m = p.lockMemory();
+  EXPECT_NE(std::string(m.message), "");
+  if (!m.granted) {
+    EXPECT_NE(std::string(m.message).find("mlockall"), std::string::npos) << m.message;
+  }
+  munlockall();
+  std::printf("lockMemory: %s\n", m.message);
+  // The test thread itself stays where it is: only report what SCHED_FIFO would do.
+  const RealtimeResult s = p.makeThreadRealtime(1);
+  std::printf("makeThreadRealtime: %s\n", s.message);
+  if (!s.granted) {
+    EXPECT_NE(std::string(s.message).find("SCHED_FIFO"), std::string::npos);
+  }
+  sched_param back{};
+  back.sched_priority = 0;
+  pthread_setschedparam(pthread_self(), SCHED_OTHER, &back);
+}
+
+TEST(TermiosPort, OpensATerminalRaw8N1AndNamesBadDevices) {
+  PtyPort pty;
+  char err[256];
+  ASSERT_TRUE(pty.open(err, sizeof err)) << err;
+  TermiosPort serial;
+  ASSERT_TRUE(serial.open(pty.slaveName(), 115200, err, sizeof err)) << err;
+  const unsigned char msg[] = "ping\n";
+  ASSERT_EQ(serial.write(msg, 5), 5);
+  unsigned char buf[16];
+  int n = 0;
+  for (int i = 0; i < 100 && n == 0; ++i) {
+    n = pty.read(buf, sizeof buf);
+    usleep(1000);
+  }
+  ASSERT_EQ(n, 5);
+  EXPECT_EQ(std::string(reinterpret_cast<char*>(buf), 5), "ping\n");
+  TermiosPort missing;
+  EXPECT_FALSE(missing.open("/dev/ttyNOPE9", 115200, err, sizeof err));
+  EXPECT_NE(std::string(err).find("console serial port /dev/ttyNOPE9"), std::string::npos) << err;
+  EXPECT_FALSE(missing.open(pty.slaveName(), 12345, err, sizeof err));
+  EXPECT_NE(std::string(err).find("unsupported baud rate 12345"), std::string::npos) << err;
+  ConsolePorts ports;
+  EXPECT_EQ(ports.open(ConsolePortKind::kSerial, "", 115200, err, sizeof err), nullptr);
+  EXPECT_NE(std::string(err).find("console_serial"), std::string::npos) << err;
+}
+
+TEST(MissingDevices, EachFailureNamesTheDevice) {
+  char err[256];
+  SocketCanBus can;
+  ASSERT_FALSE(can.open("vgfcnone0", err, sizeof err));
+  EXPECT_NE(std::string(err).find("CAN interface vgfcnone0"), std::string::npos) << err;
+  std::printf("%s\n", err);
+  EXPECT_EQ(can.state(), CanBusState::kDown);
+  CanFrame f;
+  EXPECT_EQ(can.send(f), CanIo::kError);
+  EXPECT_EQ(can.receive(&f), CanIo::kError);
+
+  Jr3PciDevice jr3;
+  ASSERT_FALSE(jr3.open("/dev/jr3-none", err, sizeof err));
+  EXPECT_NE(std::string(err).find("JR3 force sensor /dev/jr3-none"), std::string::npos) << err;
+  Jr3Raw raw;
+  EXPECT_FALSE(jr3.readFilter(0, &raw));
+
+  GpioLine line;
+  ASSERT_FALSE(line.open("/dev/gpiochip-none", 18, false, true, "estop", err, sizeof err));
+  EXPECT_NE(std::string(err).find("GPIO /dev/gpiochip-none line 18 (estop)"), std::string::npos) << err;
+  GpioEStop estop(&line);
+  estop.trip();  // latches even without the line
+  EXPECT_TRUE(estop.tripped());
+  EXPECT_FALSE(estop.reset());
+
+  Dc1394Bus fw;
+  if (!fw.open(err, sizeof err)) {
+    EXPECT_NE(std::string(err).find("IIDC cameras"), std::string::npos) << err;
+    std::printf("%s\n", err);
+  }
+  Dc1394Camera cam;
+  Dc1394Config c;
+  c.guid = 0x0800460200000001ull;
+  c.width = 100;
+  EXPECT_FALSE(cam.open(fw, c, err, sizeof err));
+  EXPECT_NE(std::string(err).find("camera 0x0800460200000001: unsupported setting 100x240"), std::string::npos) << err;
+  c.width = 320;
+  EXPECT_FALSE(cam.open(fw, c, err, sizeof err));
+  Frame frame;
+  EXPECT_EQ(cam.grab(&frame), CameraStatus::kError);
+}
+
+}  // namespace
+}  // namespace vgfc::hal
