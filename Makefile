@@ -80,7 +80,7 @@ UNIT_BINS := $(patsubst tests/unit/%.cpp,build/test/unit/%,$(UNIT_SRCS))
 INTEG_BINS := $(patsubst tests/integration/%.cpp,build/test/integration/%,$(INTEG_SRCS))
 BENCH_BIN := build/bench/vgfc-bench
 
-.PHONY: all firmware tools tests bench bench-build test test-build run deps clean boards
+.PHONY: all firmware tools tests bench bench-build test test-build run deps clean boards fuzz fuzz-run
 .DEFAULT_GOAL := all
 
 all: firmware tools
@@ -152,13 +152,31 @@ $(BENCH_BIN): $(call obj,$(BENCH_SRCS) $(HEAP_SRC)) $(CORE_LIB) $(HOSTHAL_LIB)
 
 bench-build: $(BENCH_BIN)
 
+# ---- fuzzing ------------------------------------------------------------------------------
+# The console's command parser under libFuzzer with AddressSanitizer and UBSan (clang).
+# `make fuzz` builds it, `make fuzz-run` runs it FUZZ_SECONDS (60); `make test` runs it as
+# one more test (tests/fuzz/check_console).
+FUZZ_BIN := build/fuzz/fuzz_console
+FUZZ_CONSOLE_SRCS := tests/fuzz/fuzz_console.cpp $(wildcard src/console/*.cpp) src/safety/params.cpp
+FUZZ_FLAGS := -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+              -Wall -Wextra -Wpedantic -Wshadow -Werror
+FUZZ_SECONDS ?= 60
+$(FUZZ_BIN): $(FUZZ_CONSOLE_SRCS) $(wildcard src/console/*.hpp) src/safety/params.hpp hal/serial.hpp
+	@mkdir -p $(@D)
+	$(call say,FUZZ,$@)
+	$(Q)$(CLANGXX) $(CPPFLAGS_ALL) $(FUZZ_FLAGS) $(FUZZ_CONSOLE_SRCS) -o $@
+
+fuzz: $(FUZZ_BIN)
+fuzz-run: $(FUZZ_BIN)
+	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tests/fuzz/check_console
+
 # ---- the user-facing targets --------------------------------------------------------------
 deps:
 	@tools/install-deps
 
 test: deps
-	@$(MAKE) --no-print-directory -j$(NPROC) test-build
-	@tools/run-tests $(UNIT_BINS) $(INTEG_BINS)
+	@$(MAKE) --no-print-directory -j$(NPROC) test-build fuzz
+	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests $(UNIT_BINS) $(INTEG_BINS) tests/fuzz/check_console
 
 test-build: all tests
 	@$(MAKE) --no-print-directory BOARD=irb2000 firmware
