@@ -181,7 +181,10 @@ int Firmware::run() {
   while (!finished_) {
     clock.sleepUntil(next);
     t_ns_ = clock.now();
-    if (!simulated) jitter_max_ns_ = std::max(jitter_max_ns_, t_ns_ - next);
+    if (!simulated) {
+      jitter_max_ns_ = std::max(jitter_max_ns_, t_ns_ - next);
+      jitter_hist_.add(t_ns_ - next);
+    }
     tick();
     next += period_ns_;
     if (!simulated) {
@@ -212,6 +215,7 @@ int Firmware::run() {
   loop_summary_.tick_max_us = tick_perf_.maxUs();
   loop_summary_.tick_p99_us = tick_hist_.percentileUs(0.99);
   loop_summary_.jitter_max_us = static_cast<double>(jitter_max_ns_) * 1e-3;
+  loop_summary_.jitter_p99_us = jitter_hist_.percentileUs(0.99);
   loop_summary_.telemetry_rows = telemetry_rows_.load();
   loop_summary_.telemetry_dropped = telemetry_dropped_.load();
   if (csv_.isOpen() && !csv_.close()) say("vgfc: warning: telemetry.csv could not be written completely\n");
@@ -593,6 +597,7 @@ void Firmware::resetPerf() {
   for (TaskStats& t : tasks_) t.perf.reset();
   tick_perf_.reset();
   tick_hist_.reset();
+  jitter_hist_.reset();
   jitter_max_ns_ = 0;
   deadline_misses_ = 0;
 }
@@ -817,6 +822,7 @@ void Firmware::writeSummary() {
                {"tick_p99_us", loop_summary_.tick_p99_us},
                {"tick_mean_us", loop_summary_.tick_mean_us},
                {"jitter_max_us", loop_summary_.jitter_max_us},
+               {"jitter_p99_us", loop_summary_.jitter_p99_us},
                {"heap_allocs_after_seal", loop_summary_.heap_allocs_after_seal},
                {"telemetry_rows", loop_summary_.telemetry_rows},
                {"telemetry_dropped", loop_summary_.telemetry_dropped},

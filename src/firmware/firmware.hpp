@@ -92,7 +92,7 @@ struct LoopSummary {
   std::uint64_t ticks = 0;
   double sim_time_s = 0.0;
   std::uint64_t deadline_misses = 0;
-  double tick_mean_us = 0, tick_max_us = 0, tick_p99_us = 0, jitter_max_us = 0;
+  double tick_mean_us = 0, tick_max_us = 0, tick_p99_us = 0, jitter_max_us = 0, jitter_p99_us = 0;
   std::uint64_t heap_allocs_after_seal = 0;
   std::uint64_t telemetry_rows = 0, telemetry_dropped = 0;
 };
@@ -211,6 +211,7 @@ class Firmware : public console::ConsoleBackend {
   std::array<TaskStats, kTaskCount> tasks_{};
   std::array<int, kTaskCount> dividers_{};
   LatencyHistogram tick_hist_;
+  LatencyHistogram jitter_hist_;  // wake-up lateness against the deadline (real clocks only)
   PerfCounter tick_perf_;
   std::int64_t jitter_max_ns_ = 0;
   std::uint64_t deadline_misses_ = 0;
