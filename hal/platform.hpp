@@ -7,9 +7,9 @@
 
 namespace vgfc::hal {
 
-// Named priorities (SCHED_FIFO 1..99): the loop above everything else of ours.
+// The loop's SCHED_FIFO priority (1..99). The service thread (telemetry drain, console) stays
+// SCHED_OTHER, below it.
 constexpr int kPriorityLoop = 80;
-constexpr int kPriorityService = 10;  // telemetry drain and console: below the loop
 
 struct RealtimeResult {
   bool granted = false;

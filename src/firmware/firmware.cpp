@@ -157,14 +157,16 @@ void Firmware::event(const char* fmt, ...) {
 }
 
 int Firmware::run() {
+  // The service thread starts first, so it keeps the ordinary scheduling policy: below the
+  // loop once the loop thread turns real-time.
+  loop_running_.store(true);
+  service_ = std::thread(&Firmware::serviceMain, this);
   if (config_.realtime && hal_.platform != nullptr) {
     const hal::RealtimeResult m = hal_.platform->lockMemory();
     const hal::RealtimeResult s = hal_.platform->makeThreadRealtime(hal::kPriorityLoop);
     say("vgfc: %s%s\n", m.granted ? "" : "warning: ", m.message);
     say("vgfc: %s%s\n", s.granted ? "" : "warning: ", s.message);
   }
-  loop_running_.store(true);
-  service_ = std::thread(&Firmware::serviceMain, this);
 
   hal::Clock& clock = *hal_.clock;
   t0_ns_ = t_ns_ = clock.now();
