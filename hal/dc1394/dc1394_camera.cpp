@@ -54,6 +54,12 @@ TimeNs monotonicFromUnixUs(std::uint64_t us) {
 
 }  // namespace
 
+std::uint32_t framesBetween(std::uint64_t previous_us, std::uint64_t now_us, double fps) {
+  if (now_us <= previous_us || !(fps > 0.0)) return 1;
+  const double periods = static_cast<double>(now_us - previous_us) * 1e-6 * fps;
+  return periods > 1.5 && periods < 4e9 ? static_cast<std::uint32_t>(std::lround(periods)) : 1;
+}
+
 Dc1394Bus::~Dc1394Bus() {
   if (ctx_ != nullptr) dc1394_free(ctx_);
 }
@@ -151,14 +157,8 @@ CameraStatus Dc1394Camera::grab(Frame* out) {
   const std::uint64_t stamp_us = newest->timestamp;
   dc1394_capture_enqueue(cam_, newest);
   if (!ok) return CameraStatus::kError;
-  // Frames since the previous one, from the timestamps (rounded to whole periods).
-  std::uint32_t step = 1;
-  if (last_stamp_us_ != 0 && stamp_us > last_stamp_us_) {
-    const double periods = static_cast<double>(stamp_us - last_stamp_us_) * 1e-6 * config_.fps;
-    step = periods > 1.5 ? static_cast<std::uint32_t>(std::lround(periods)) : 1;
-  }
+  sequence_ += last_stamp_us_ == 0 ? 1 : framesBetween(last_stamp_us_, stamp_us, config_.fps);
   last_stamp_us_ = stamp_us;
-  sequence_ += step;
   out->image = image_.view();
   if (stamp_us != 0) {
     out->stamp_ns = monotonicFromUnixUs(stamp_us);

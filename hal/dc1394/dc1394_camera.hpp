@@ -41,6 +41,10 @@ class Dc1394Bus {
   __dc1394_t* ctx_ = nullptr;
 };
 
+// Frames the camera produced from one timestamp (us) to the next at fps: whole periods, at
+// least 1 (a frame that arrives early or with an unreadable clock counts as the next one).
+std::uint32_t framesBetween(std::uint64_t previous_us, std::uint64_t now_us, double fps);
+
 class Dc1394Camera : public Camera {
  public:
   Dc1394Camera() = default;

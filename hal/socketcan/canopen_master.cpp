@@ -238,7 +238,10 @@ void CanOpenJoints::read(JointState* state) {
   const CanBusState bs = bus_->state();
   if (bs == CanBusState::kBusOff) raise(kJointBusOff, -1);
   else if (bs == CanBusState::kPassive || bs == CanBusState::kDown) raise(kJointBusError, -1);
-  if (bus_->stats().rx_overflows != 0) raise(kJointBusError, -1);
+  if (bus_->stats().rx_overflows != rx_overflows_seen_) {
+    rx_overflows_seen_ = bus_->stats().rx_overflows;
+    raise(kJointBusError, -1);  // frames were lost
+  }
 
   const TimeNs now = clock_->now();
   const TimeNs hb_timeout = static_cast<TimeNs>(config_.heartbeat_timeout_ms) * kNsPerMs;

@@ -106,6 +106,7 @@ class CanOpenJoints : public JointDrives {
   int reset_cycles_ = 0;
   TimeNs phase_start_ns_ = 0;
   std::uint64_t cycles_ = 0;
+  std::uint64_t rx_overflows_seen_ = 0;
   JointFaults faults_;
   char failure_[128] = {};
 };

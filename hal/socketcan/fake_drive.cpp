@@ -65,15 +65,18 @@ void FakeCia402Drive::handleNmt(InprocBus& bus, const CanFrame& f) {
       if (nmt_ != NmtState::kUnknown) nmt_ = NmtState::kPreOperational;
       break;
     case NmtCommand::kResetNode:
-      // Application reset: the drive powers its stage off and the mapping returns to "none".
+      // Application reset: the power stage goes off and the mode is forgotten; then as below.
       state_ = State::kSwitchOnDisabled;
       mode_ = 0;
+      abort_option_ = 0;
+      [[fallthrough]];
+    case NmtCommand::kResetCommunication:
+      // The communication objects (0x1000-0x1FFF) return to their defaults: no heartbeat, no PDOs.
       heartbeat_ms_ = 0;
       rpdo1_cob_ = tpdo1_cob_ = tpdo2_cob_ = canopen::kCobIdInvalid;
       rpdo1_n_ = tpdo1_n_ = tpdo2_n_ = 0;
-      bootUp(bus);
-      break;
-    case NmtCommand::kResetCommunication:
+      rpdo1_type_ = tpdo1_type_ = tpdo2_type_ = 0;
+      rx_pending_ = false;
       bootUp(bus);
       break;
   }

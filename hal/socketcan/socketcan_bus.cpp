@@ -104,22 +104,23 @@ CanIo SocketCanBus::send(const CanFrame& frame) {
   return CanIo::kError;
 }
 
-void SocketCanBus::takeErrorFrame(const unsigned char* data, unsigned id) {
-  ++stats_.error_frames;
+void applyCanErrorFrame(std::uint32_t id, const std::uint8_t data[8], CanBusState* state, CanStats* stats) {
+  ++stats->error_frames;
   if (id & CAN_ERR_BUSOFF) {
-    if (state_ != CanBusState::kBusOff) ++stats_.bus_off_events;
-    state_ = CanBusState::kBusOff;
+    if (*state != CanBusState::kBusOff) ++stats->bus_off_events;
+    *state = CanBusState::kBusOff;
   }
-  if (id & CAN_ERR_RESTARTED) state_ = CanBusState::kActive;
+  if (id & CAN_ERR_RESTARTED) *state = CanBusState::kActive;
   if (id & CAN_ERR_CRTL) {
-    const unsigned char c = data[1];
-    if (c & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++stats_.rx_overflows;
-    if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) state_ = CanBusState::kPassive;
-    else if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {
-      if (state_ == CanBusState::kActive) state_ = CanBusState::kWarning;
+    const std::uint8_t c = data[1];
+    if (c & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++stats->rx_overflows;
+    if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) {
+      if (*state != CanBusState::kBusOff) *state = CanBusState::kPassive;
+    } else if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {
+      if (*state == CanBusState::kActive) *state = CanBusState::kWarning;
     }
 #ifdef CAN_ERR_CRTL_ACTIVE
-    if (c & CAN_ERR_CRTL_ACTIVE) state_ = CanBusState::kActive;
+    if ((c & CAN_ERR_CRTL_ACTIVE) && *state != CanBusState::kBusOff) *state = CanBusState::kActive;
 #endif
   }
 }
@@ -148,7 +149,7 @@ CanIo SocketCanBus::receive(CanFrame* out) {
       continue;
     }
     if (f.can_id & CAN_ERR_FLAG) {
-      takeErrorFrame(f.data, f.can_id & CAN_ERR_MASK);
+      applyCanErrorFrame(f.can_id & CAN_ERR_MASK, f.data, &state_, &stats_);
       continue;
     }
     out->id = f.can_id & ((f.can_id & CAN_EFF_FLAG) ? CAN_EFF_MASK : CAN_SFF_MASK);

@@ -9,6 +9,10 @@
 
 namespace vgfc::hal {
 
+// How a SocketCAN error frame (its class bits and data, linux/can/error.h) changes the bus state
+// and the statistics. Pure, so the real board's error handling is tested without a CAN kernel.
+void applyCanErrorFrame(std::uint32_t error_class, const std::uint8_t data[8], CanBusState* state, CanStats* stats);
+
 class SocketCanBus : public CanBus {
  public:
   SocketCanBus() = default;
@@ -27,8 +31,6 @@ class SocketCanBus : public CanBus {
   const CanStats& stats() const override { return stats_; }
 
  private:
-  void takeErrorFrame(const unsigned char* data, unsigned id);
-
   int fd_ = -1;
   CanBusState state_ = CanBusState::kDown;
   CanStats stats_;

@@ -229,7 +229,10 @@ int Firmware::run() {
 void Firmware::tick() {
   const std::int64_t start = perfNowNs();
   for (int i = 0; i < kTaskCount; ++i) {
-    if (tick_ % static_cast<std::uint64_t>(dividers_[static_cast<std::size_t>(i)]) != 0) continue;
+    // The snapshot is also published at the end of a tick that answered a request, so the
+    // console's next command sees what the request did.
+    const bool forced = answer_pending_ && kTaskDefs[i].run == &Firmware::taskPublish;
+    if (tick_ % static_cast<std::uint64_t>(dividers_[static_cast<std::size_t>(i)]) != 0 && !forced) continue;
     const std::int64_t t0 = perfNowNs();
     (this->*kTaskDefs[i].run)();
     tasks_[static_cast<std::size_t>(i)].perf.add(perfNowNs() - t0, kTaskDefs[i].budget_us * 1000LL);
@@ -288,12 +291,16 @@ void Firmware::taskCameras() {
 }
 
 void Firmware::taskRequests() {
-  if (request_mutex_.try_lock()) {
+  if (!answer_pending_ && request_mutex_.try_lock()) {
     if (request_id_ != request_done_) {
-      request_result_ = handle(request_kind_);
-      request_done_ = request_id_;
+      const console::Request kind = request_kind_;
+      answered_id_ = request_id_;
+      request_mutex_.unlock();
+      pending_result_ = handle(kind);
+      answer_pending_ = true;  // answered after this tick's publish
+    } else {
+      request_mutex_.unlock();
     }
-    request_mutex_.unlock();
   }
   applyParams();
 }
@@ -589,9 +596,14 @@ void Firmware::taskPublish() {
     e.max_us = t.perf.maxUs();
     e.overruns = t.perf.overruns();
   }
-  if (snap_mutex_.try_lock()) {
-    snap_shared_ = s;
-    snap_mutex_.unlock();
+  if (!snap_mutex_.try_lock()) return;  // the console is copying: publish next time
+  snap_shared_ = s;
+  snap_mutex_.unlock();
+  if (answer_pending_ && request_mutex_.try_lock()) {
+    request_result_ = pending_result_;
+    request_done_ = answered_id_;
+    answer_pending_ = false;
+    request_mutex_.unlock();
   }
 }
 

@@ -240,6 +240,10 @@ class Firmware : public console::ConsoleBackend {
   std::uint64_t request_id_ = 0, request_done_ = 0;
   console::Request request_kind_ = console::Request::kPerfReset;
   console::RequestResult request_result_;
+  // Loop side: the answer waits for the tick's publish.
+  console::RequestResult pending_result_;
+  std::uint64_t answered_id_ = 0;
+  bool answer_pending_ = false;
   std::atomic<bool> loop_running_{false};
   std::atomic<bool> service_stop_{false};
   std::atomic<bool> console_closed_{false};

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <linux/can/error.h>
 #include <pthread.h>
 #include <sys/mman.h>
 #include <string>
@@ -125,6 +126,42 @@ TEST(MissingDevices, EachFailureNamesTheDevice) {
   EXPECT_FALSE(cam.open(fw, c, err, sizeof err));
   Frame frame;
   EXPECT_EQ(cam.grab(&frame), CameraStatus::kError);
+}
+
+TEST(SocketCanErrorFrames, BusStateFromTheControllersErrorFrames) {
+  CanBusState state = CanBusState::kActive;
+  CanStats stats;
+  std::uint8_t data[8] = {};
+  data[1] = CAN_ERR_CRTL_RX_WARNING;
+  applyCanErrorFrame(CAN_ERR_CRTL, data, &state, &stats);
+  EXPECT_EQ(state, CanBusState::kWarning);
+  data[1] = CAN_ERR_CRTL_TX_PASSIVE;
+  applyCanErrorFrame(CAN_ERR_CRTL, data, &state, &stats);
+  EXPECT_EQ(state, CanBusState::kPassive);
+  data[1] = 0;
+  applyCanErrorFrame(CAN_ERR_BUSOFF, data, &state, &stats);
+  EXPECT_EQ(state, CanBusState::kBusOff);
+  applyCanErrorFrame(CAN_ERR_BUSOFF, data, &state, &stats);  // the same bus-off, reported again
+  EXPECT_EQ(stats.bus_off_events, 1u);
+  data[1] = CAN_ERR_CRTL_RX_PASSIVE;
+  applyCanErrorFrame(CAN_ERR_CRTL, data, &state, &stats);
+  EXPECT_EQ(state, CanBusState::kBusOff);  // passive does not hide a bus-off
+  applyCanErrorFrame(CAN_ERR_RESTARTED, data, &state, &stats);
+  EXPECT_EQ(state, CanBusState::kActive);
+  data[1] = CAN_ERR_CRTL_RX_OVERFLOW;
+  applyCanErrorFrame(CAN_ERR_CRTL, data, &state, &stats);
+  EXPECT_EQ(stats.rx_overflows, 1u);
+  EXPECT_EQ(stats.error_frames, 7u);
+}
+
+TEST(Dc1394, FrameSequenceFromTimestamps) {
+  const double fps = 30.0;  // 33,333 us per frame
+  EXPECT_EQ(framesBetween(1'000'000, 1'033'333, fps), 1u);
+  EXPECT_EQ(framesBetween(1'000'000, 1'066'700, fps), 2u);  // one dropped
+  EXPECT_EQ(framesBetween(1'000'000, 1'100'000, fps), 3u);
+  EXPECT_EQ(framesBetween(1'000'000, 1'010'000, fps), 1u);  // early: still the next frame
+  EXPECT_EQ(framesBetween(1'000'000, 999'000, fps), 1u);    // clock went back
+  EXPECT_EQ(framesBetween(0, 1, 0.0), 1u);
 }
 
 }  // namespace
