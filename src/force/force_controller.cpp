@@ -1,0 +1,251 @@
+#include "force/force_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vgfc::force {
+
+namespace {
+bool positive(double x) { return std::isfinite(x) && x > 0.0; }
+bool nonNegative(double x) { return std::isfinite(x) && x >= 0.0; }
+}  // namespace
+
+bool checkForceSettings(const ForceSettings& s, const char** bad_key) {
+  struct Check {
+    bool ok;
+    const char* key;
+  };
+  const Check checks[] = {
+      {positive(s.period_s) && s.period_s <= 1.0, "period_s (0, 1]"},
+      {positive(s.force_ref_n), "force_ref_n > 0"},
+      {positive(s.gain_m_per_n_s), "gain_m_per_n_s > 0"},
+      {positive(s.stiffness_n_per_m), "stiffness_n_per_m > 0"},
+      {positive(s.contact_speed_m_s), "contact_speed_m_s > 0"},
+      {positive(s.approach_speed_m_s) && s.approach_speed_m_s >= s.contact_speed_m_s,
+       "approach_speed_m_s >= contact_speed_m_s"},
+      {nonNegative(s.approach_gain_per_s), "approach_gain_per_s >= 0"},
+      {positive(s.release_speed_m_s), "release_speed_m_s > 0"},
+      {nonNegative(s.guard_m), "guard_m >= 0"},
+      {positive(s.max_speed_m_s) && s.max_speed_m_s >= s.approach_speed_m_s,
+       "max_speed_m_s >= approach_speed_m_s"},
+      {nonNegative(s.vision_gain_per_s), "vision_gain_per_s >= 0"},
+      {nonNegative(s.vision_height_sigma_m), "vision_height_sigma_m >= 0"},
+      {s.signal.jr3_filter >= 0 && s.signal.jr3_filter <= kJr3MaxFilter, "signal.jr3_filter 0..6"},
+      {nonNegative(s.signal.lowpass_hz), "signal.lowpass_hz >= 0"},
+      {positive(s.signal.tare_s), "signal.tare_s > 0"},
+      {positive(s.signal.noise_memory_s), "signal.noise_memory_s > 0"},
+      {positive(s.signal.force_limit_n) && s.signal.force_limit_n > s.force_ref_n,
+       "signal.force_limit_n > force_ref_n"},
+      {positive(s.detector.onset_drift_sigma), "detector.onset_drift_sigma > 0"},
+      {positive(s.detector.onset_threshold_sigma), "detector.onset_threshold_sigma > 0"},
+      {positive(s.detector.loss_level_fraction) && s.detector.loss_level_fraction < 1.0,
+       "detector.loss_level_fraction (0, 1)"},
+      {positive(s.detector.loss_threshold_sigma), "detector.loss_threshold_sigma > 0"},
+      {positive(s.detector.sigma_floor_n), "detector.sigma_floor_n > 0"},
+      {nonNegative(s.plane.forgetting_time_s), "plane.forgetting_time_s >= 0"},
+      {positive(s.plane.max_slope_sigma) && positive(s.plane.min_slope_sigma) &&
+           s.plane.min_slope_sigma < s.plane.max_slope_sigma,
+       "plane.min_slope_sigma < plane.max_slope_sigma"},
+      {positive(s.plane.max_height_sigma_m) && positive(s.plane.min_height_sigma_m) &&
+           s.plane.min_height_sigma_m < s.plane.max_height_sigma_m,
+       "plane.min_height_sigma_m < plane.max_height_sigma_m"},
+      {positive(s.plane.contact_sigma_m), "plane.contact_sigma_m > 0"},
+      {positive(s.plane.vision_sigma_rad), "plane.vision_sigma_rad > 0"},
+      {nonNegative(s.plane.min_vision_speed_m_s), "plane.min_vision_speed_m_s >= 0"},
+      {positive(s.plane.gate_sigma), "plane.gate_sigma > 0"},
+      {nonNegative(s.plane.reset_after_s), "plane.reset_after_s >= 0"},
+      {positive(s.plane.reset_slope_sigma), "plane.reset_slope_sigma > 0"},
+      {positive(s.plane.reset_height_sigma_m), "plane.reset_height_sigma_m > 0"},
+      {positive(s.stiffness.prior_relative_sigma), "stiffness.prior_relative_sigma > 0"},
+      {positive(s.stiffness.use_below_relative_sigma), "stiffness.use_below_relative_sigma > 0"},
+      {positive(s.stiffness.min_relative) && s.stiffness.min_relative <= 1.0 && s.stiffness.max_relative >= 1.0,
+       "stiffness.min_relative <= 1 <= stiffness.max_relative"},
+  };
+  for (const Check& c : checks) {
+    if (!c.ok) {
+      if (bad_key != nullptr) *bad_key = c.key;
+      return false;
+    }
+  }
+  return true;
+}
+
+const char* toString(ContactPhase p) {
+  switch (p) {
+    case ContactPhase::kIdle: return "idle";
+    case ContactPhase::kTare: return "tare";
+    case ContactPhase::kApproach: return "approach";
+    case ContactPhase::kContact: return "contact";
+    case ContactPhase::kLost: return "lost";
+    case ContactPhase::kFault: return "fault";
+  }
+  return "?";
+}
+
+const char* toString(ForceStatus s) {
+  switch (s) {
+    case ForceStatus::kOk: return "ok";
+    case ForceStatus::kNonFiniteWrench: return "non-finite wrench";
+    case ForceStatus::kSensorSaturated: return "force sensor saturated";
+    case ForceStatus::kForceLimit: return "force beyond the limit";
+    case ForceStatus::kNonFiniteInput: return "non-finite position or vision input";
+    case ForceStatus::kNonFiniteCommand: return "non-finite command";
+  }
+  return "?";
+}
+
+ForceController::ForceController(const ForceSettings& settings)
+    : s_(settings),
+      signal_(settings.signal, settings.period_s),
+      detector_(settings.detector),
+      plane_(settings.plane, settings.period_s),
+      stiffness_(settings.stiffness) {
+  stiffness_.reset(settings.stiffness_n_per_m);
+}
+
+void ForceController::resetPlane(const PlanePrior& prior) {
+  plane_.reset(prior);
+  stiffness_.reset(s_.stiffness_n_per_m);
+}
+
+void ForceController::startApproach() {
+  if (phase_ == ContactPhase::kFault) return;
+  signal_.startTare();
+  detector_.reset();
+  phase_ = ContactPhase::kTare;
+}
+
+void ForceController::stop() {
+  if (phase_ != ContactPhase::kFault) phase_ = ContactPhase::kIdle;
+}
+
+void ForceController::clearFault() {
+  fault_ = ForceStatus::kOk;
+  phase_ = ContactPhase::kIdle;
+}
+
+double ForceController::stiffness() const {
+  return s_.estimate_stiffness ? stiffness_.stiffness() : s_.stiffness_n_per_m;
+}
+
+ForceCommand ForceController::faultCommand(ForceStatus status) {
+  fault_ = status;
+  phase_ = ContactPhase::kFault;
+  ForceCommand c;
+  c.status = status;
+  c.phase = phase_;
+  return c;
+}
+
+Vec3 ForceController::tangentialMotion(const ForceInput& in) const {
+  if (!in.vision_valid) return Vec3::Zero();
+  return combinedLaw(0.0, in.vision_xy_dot, plane_.plane());  // (2.48): stay parallel to the board
+}
+
+double ForceController::approachSpeed(double height_m, double height_sigma_m) const {
+  const double guard = s_.guard_m + 3.0 * height_sigma_m;
+  const double extra = std::clamp(s_.approach_gain_per_s * (height_m - guard), 0.0,
+                                  s_.approach_speed_m_s - s_.contact_speed_m_s);
+  return s_.contact_speed_m_s + extra;
+}
+
+Vec3 ForceController::approachVelocity(const ForceInput& in) const {
+  const BoardPlane p = plane_.plane();
+  const Vec3 n = p.upNormal();
+  const double height = p.distanceAbove(in.tool_b);
+  const double sigma = plane_.heightSigma(in.tool_b.x(), in.tool_b.y()) * n.z();
+  return tangentialMotion(in) - approachSpeed(height, sigma) * n;
+}
+
+Vec3 ForceController::returnVelocity(const ForceInput& in) const {
+  const BoardPlane p = plane_.plane();
+  const Vec3 n = p.upNormal();
+  double height, sigma;
+  if (in.vision_valid && s_.vision_gain_per_s > 0.0) {
+    // The screw toward the dot on the board: its normal component is K_v times the height.
+    height = -n.dot(in.vision_screw_v) / s_.vision_gain_per_s;
+    sigma = s_.vision_height_sigma_m;
+  } else {
+    height = p.distanceAbove(in.tool_b);
+    sigma = plane_.heightSigma(in.tool_b.x(), in.tool_b.y()) * n.z();
+  }
+  return tangentialMotion(in) - approachSpeed(height, sigma) * n;
+}
+
+Vec3 ForceController::contactVelocity(const ForceInput& in) {
+  const double vz = forceLawVelocity(s_.force_ref_n, signal_.last().filtered_n, s_.gain_m_per_n_s,
+                                     s_.contact_speed_m_s, s_.release_speed_m_s);  // (2.47)
+  const Vec2 xy = in.vision_valid ? in.vision_xy_dot : Vec2::Zero();
+  return combinedLaw(vz, xy, plane_.plane());  // (2.49)
+}
+
+void ForceController::updateEstimates(const ForceInput& in) {
+  const ForceReading& r = signal_.last();
+  const double sigma = std::max(r.noise_sigma_n, s_.detector.sigma_floor_n);
+  // Rows of the spring of (2.46) only where the pen surely presses.
+  if (r.filtered_n > 0.3 * s_.force_ref_n) {
+    if (s_.estimate_stiffness) stiffness_.addRow(in.tool_b, r.contact_n, sigma, plane_.plane());
+    plane_.addContactRow(in.tool_b, r.contact_n, stiffness(), sigma);  // (2.50)
+  }
+  if (in.vision_valid) plane_.addVisionRow(in.vision_screw_v);  // (2.51)
+}
+
+ForceCommand ForceController::step(const ForceInput& in) {
+  if (phase_ == ContactPhase::kFault) return faultCommand(fault_);
+  if (!in.tool_b.allFinite() ||
+      (in.vision_valid && !(in.vision_xy_dot.allFinite() && in.vision_screw_v.allFinite()))) {
+    return faultCommand(ForceStatus::kNonFiniteInput);
+  }
+  ForceReading r;
+  switch (signal_.update(in.wrench, &r)) {
+    case SignalStatus::kOk: break;
+    case SignalStatus::kNonFinite: return faultCommand(ForceStatus::kNonFiniteWrench);
+    case SignalStatus::kSaturated: return faultCommand(ForceStatus::kSensorSaturated);
+    case SignalStatus::kOverLimit: return faultCommand(ForceStatus::kForceLimit);
+  }
+  plane_.beginTick();
+
+  Vec3 v = Vec3::Zero();
+  switch (phase_) {
+    case ContactPhase::kIdle:
+    case ContactPhase::kFault:
+      break;
+    case ContactPhase::kTare:
+      if (!signal_.taring()) {
+        detector_.reset();
+        phase_ = ContactPhase::kApproach;
+      }
+      break;
+    case ContactPhase::kApproach:
+    case ContactPhase::kLost:
+      if (detector_.onset(r.contact_n, r.noise_sigma_n)) {
+        detector_.reset();
+        phase_ = ContactPhase::kContact;
+        if (s_.estimate_stiffness && !stiffness_.referenced()) stiffness_.setReference(in.tool_b);
+        v = contactVelocity(in);
+      } else {
+        v = phase_ == ContactPhase::kApproach ? approachVelocity(in) : returnVelocity(in);
+      }
+      break;
+    case ContactPhase::kContact:
+      if (detector_.loss(r.contact_n, r.noise_sigma_n, s_.force_ref_n)) {
+        detector_.reset();
+        phase_ = ContactPhase::kLost;
+        ++losses_;
+        v = returnVelocity(in);
+      } else {
+        updateEstimates(in);
+        v = contactVelocity(in);
+      }
+      break;
+  }
+  const double speed = v.norm();
+  if (speed > s_.max_speed_m_s) v *= s_.max_speed_m_s / speed;
+  if (!v.allFinite()) return faultCommand(ForceStatus::kNonFiniteCommand);
+  ForceCommand c;
+  c.velocity_b = v;
+  c.phase = phase_;
+  return c;
+}
+
+}  // namespace vgfc::force

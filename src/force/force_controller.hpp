@@ -1,0 +1,119 @@
+// The drawing controller of thesis 2.4: contact acquisition, force control with vision
+// feed-forward (2.47-2.49) and the on-line plane estimate (2.50-2.51), one step per tick.
+//
+// Phases:
+//   idle      -> zero velocity.
+//   tare      -> hold still, free of contact, while the force offset is averaged (tare_s).
+//   approach  -> move toward the board along the estimated normal: fast while the board is
+//                surely far (height above the estimated plane beyond guard_m + 3 sigma of the
+//                estimate), then at contact_speed; the constrained vision motion (X', Y') with
+//                its feed-forward continues. Contact is declared by a CUSUM test on the force
+//                (ContactDetector), robust to 0.5 N noise.
+//   contact   -> the combined law (2.49) with the force law saturated at contact_speed toward
+//                the board, so the command is continuous at the hand-over: no force spike. The
+//                plane estimator takes a (2.50) row and a (2.51) row per tick, the stiffness
+//                estimator a row.
+//   lost      -> the force only says Z <= Z0 (section 2.4), so return to the board using the
+//                vision: the pen's height above the board from the unconstrained screw toward
+//                the next dot (its normal component / K_v), approached like the approach phase.
+//   fault     -> a non-finite wrench or input, a saturated sensor or a force beyond the limit:
+//                latched, and every step returns the fault with a zero velocity that must not be
+//                sent (status != kOk) until clearFault().
+// Inputs come from the servo (src/servo) as vectors, so this module does not compute Jacobians.
+// No allocation after construction; bounded work per step.
+#pragma once
+
+#include "force/force_law.hpp"
+#include "force/force_signal.hpp"
+#include "force/plane_estimator.hpp"
+#include "math/types.hpp"
+
+namespace vgfc::force {
+
+struct ForceSettings {
+  double period_s = 0.004;                // control period h (250 Hz)
+  double force_ref_n = 2.0;               // F_r
+  double gain_m_per_n_s = 0.0125;         // K_F of (2.47); see docs/force-control.md
+  double stiffness_n_per_m = 400.0;       // nominal k_z of (2.46)
+  bool estimate_stiffness = true;
+  double contact_speed_m_s = 0.01;        // toward the board wherever contact may come
+  double approach_speed_m_s = 0.05;       // toward the board while it is surely far
+  double approach_gain_per_s = 4.0;       // approach speed per metre of height beyond the guard
+  double release_speed_m_s = 0.02;        // the force law's limit away from the board
+  double guard_m = 0.005;                 // band above the board (+ 3 sigma) entered at contact speed
+  double max_speed_m_s = 0.25;            // limit on the whole command
+  double vision_gain_per_s = 1.0;         // K_v in the unconstrained screw (reads a height from it)
+  double vision_height_sigma_m = 0.004;   // its uncertainty, for the guard when contact is lost
+  ForceSignalSettings signal;
+  ContactDetectorSettings detector;
+  PlaneEstimatorSettings plane;
+  StiffnessSettings stiffness;
+};
+
+// Checks every setting; on failure names the key in *bad_key and returns false. Init only.
+bool checkForceSettings(const ForceSettings& s, const char** bad_key);
+
+enum class ContactPhase { kIdle, kTare, kApproach, kContact, kLost, kFault };
+enum class ForceStatus { kOk, kNonFiniteWrench, kSensorSaturated, kForceLimit, kNonFiniteInput, kNonFiniteCommand };
+const char* toString(ContactPhase p);
+const char* toString(ForceStatus s);
+
+struct ForceInput {
+  WrenchSample wrench;                 // force on the tool, base axes, saturation flag
+  Vec3 tool_b = Vec3::Zero();          // tool point (undeformed pen tip) from the kinematics
+  bool vision_valid = false;
+  Vec2 vision_xy_dot = Vec2::Zero();   // (X', Y') = K_v [J^3_v,c]^+ (y_r - y), (2.23-2.25)
+  Vec3 vision_screw_v = Vec3::Zero();  // K_v [J^3_v]^+ (y_r - y), unconstrained (2.51)
+};
+
+struct ForceCommand {
+  Vec3 velocity_b = Vec3::Zero();      // tool-point velocity, base axes (the screw's v; w = 0)
+  ForceStatus status = ForceStatus::kOk;
+  ContactPhase phase = ContactPhase::kIdle;
+  bool ok() const { return status == ForceStatus::kOk; }
+};
+
+class ForceController {
+ public:
+  explicit ForceController(const ForceSettings& settings);
+
+  // The plane estimate's starting point (e.g. planePriorFromPoints of the board dots).
+  void resetPlane(const PlanePrior& prior);
+  void startApproach();   // tare, then approach and draw
+  void stop();            // idle
+  void clearFault();      // fault -> idle
+  void setGain(double gain_m_per_n_s) { s_.gain_m_per_n_s = gain_m_per_n_s; }
+  void setForceReference(double force_ref_n) { s_.force_ref_n = force_ref_n; }
+
+  ForceCommand step(const ForceInput& in);
+
+  ContactPhase phase() const { return phase_; }
+  ForceStatus fault() const { return fault_; }
+  const ForceReading& reading() const { return signal_.last(); }
+  const PlaneEstimator& planeEstimator() const { return plane_; }
+  BoardPlane plane() const { return plane_.plane(); }
+  double stiffness() const;
+  const StiffnessEstimator& stiffnessEstimator() const { return stiffness_; }
+  const ForceSettings& settings() const { return s_; }
+  long contactLosses() const { return losses_; }
+
+ private:
+  ForceCommand faultCommand(ForceStatus status);
+  Vec3 tangentialMotion(const ForceInput& in) const;
+  double approachSpeed(double height_m, double height_sigma_m) const;
+  Vec3 approachVelocity(const ForceInput& in) const;
+  Vec3 returnVelocity(const ForceInput& in) const;
+  Vec3 contactVelocity(const ForceInput& in);
+  void updateEstimates(const ForceInput& in);
+
+  ForceSettings s_;
+  ForceSignal signal_;
+  ContactDetector detector_;
+  PlaneEstimator plane_;
+  StiffnessEstimator stiffness_;
+  ContactPhase phase_ = ContactPhase::kIdle;
+  ForceStatus fault_ = ForceStatus::kOk;
+  long losses_ = 0;
+};
+
+}  // namespace vgfc::force

@@ -1,0 +1,205 @@
+#include "force/plane_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vgfc::force {
+
+PlanePrior planePrior(const BoardPlane& plane, const Vec2& centre_xy, double slope_sigma,
+                      double height_sigma_m) {
+  PlanePrior prior;
+  prior.plane = plane;
+  prior.centre_xy = centre_xy;
+  prior.covariance = Vec3(slope_sigma * slope_sigma, slope_sigma * slope_sigma,
+                          height_sigma_m * height_sigma_m)
+                         .asDiagonal();
+  return prior;
+}
+
+bool planePriorFromPoints(const Vec3* points_b, int n, double sigma_z_m, PlanePrior* out) {
+  if (points_b == nullptr || n < 3 || n > kMaxPriorPoints || !(sigma_z_m > 0.0)) return false;
+  Vec2 centre = Vec2::Zero();
+  for (int i = 0; i < n; ++i) {
+    if (!points_b[i].allFinite()) return false;
+    centre += points_b[i].head<2>();
+  }
+  centre /= n;
+  // Normal equations of Z = p1 (X - cx) + p2 (Y - cy) + q.
+  Mat3 ata = Mat3::Zero();
+  Vec3 atz = Vec3::Zero();
+  double extent = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 phi(points_b[i].x() - centre.x(), points_b[i].y() - centre.y(), 1.0);
+    ata += phi * phi.transpose();
+    atz += phi * points_b[i].z();
+    extent = std::max(extent, phi.head<2>().norm());
+  }
+  // Collinear dots leave the slope across their line unknown: the smaller eigenvalue of the
+  // XY scatter must be a fair fraction of the larger.
+  const double sxx = ata(0, 0), sxy = ata(0, 1), syy = ata(1, 1);
+  const double half_gap = std::sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
+  const double big = 0.5 * (sxx + syy) + half_gap, small = 0.5 * (sxx + syy) - half_gap;
+  if (!(extent > 0.0) || small < 1e-4 * big) return false;
+  const Mat3 inv = ata.inverse();
+  const Vec3 theta = inv * atz;
+  PlanePrior prior;
+  prior.centre_xy = centre;
+  prior.plane.p1 = theta(0);
+  prior.plane.p2 = theta(1);
+  prior.plane.p4 = theta(2) - theta(0) * centre.x() - theta(1) * centre.y();
+  prior.covariance = sigma_z_m * sigma_z_m * inv;
+  *out = prior;
+  return true;
+}
+
+PlaneEstimator::PlaneEstimator(const PlaneEstimatorSettings& settings, double period_s)
+    : s_(settings),
+      lambda_(settings.forgetting_time_s > 0.0 ? std::exp(-period_s / settings.forgetting_time_s) : 1.0),
+      reset_ticks_(settings.reset_after_s > 0.0
+                       ? std::max(1, static_cast<int>(std::lround(settings.reset_after_s / period_s)))
+                       : 0) {
+  reset(planePrior(BoardPlane{}, Vec2::Zero(), settings.max_slope_sigma, settings.max_height_sigma_m));
+}
+
+void PlaneEstimator::reset(const PlanePrior& prior) {
+  centre_ = prior.centre_xy;
+  theta_ = Vec3(prior.plane.p1, prior.plane.p2, prior.plane.height(centre_.x(), centre_.y()));
+  p_ = 0.5 * (prior.covariance + prior.covariance.transpose());
+  contact_outlier_ticks_ = 0;
+  boundCovariance();
+}
+
+void PlaneEstimator::resetCovariance(double slope_sigma, double height_sigma) {
+  p_ = Vec3(slope_sigma * slope_sigma, slope_sigma * slope_sigma, height_sigma * height_sigma).asDiagonal();
+  boundCovariance();
+}
+
+void PlaneEstimator::boundCovariance() {
+  const double max_var[3] = {s_.max_slope_sigma * s_.max_slope_sigma, s_.max_slope_sigma * s_.max_slope_sigma,
+                             s_.max_height_sigma_m * s_.max_height_sigma_m};
+  const double min_var[3] = {s_.min_slope_sigma * s_.min_slope_sigma, s_.min_slope_sigma * s_.min_slope_sigma,
+                             s_.min_height_sigma_m * s_.min_height_sigma_m};
+  // P <- D P D with D_ii = min(1, sqrt(max_i / P_ii)) keeps P positive semi-definite.
+  Vec3 d = Vec3::Ones();
+  for (int i = 0; i < 3; ++i) {
+    if (p_(i, i) > max_var[i]) d(i) = std::sqrt(max_var[i] / p_(i, i));
+  }
+  p_ = d.asDiagonal() * p_ * d.asDiagonal();
+  for (int i = 0; i < 3; ++i) p_(i, i) = std::max(p_(i, i), min_var[i]);
+}
+
+void PlaneEstimator::beginTick() {
+  p_ /= lambda_;
+  boundCovariance();
+}
+
+RowResult PlaneEstimator::update(const Vec3& phi, double y, double sigma, bool contact_row) {
+  Vec3 pphi = p_ * phi;
+  double s = phi.dot(pphi) + sigma * sigma;
+  const double innovation = y - phi.dot(theta_);
+  if (!std::isfinite(innovation) || !(s > 0.0)) return RowResult::kSkipped;
+  if (innovation * innovation > s_.gate_sigma * s_.gate_sigma * s) {
+    ++outliers_;
+    if (!contact_row) return RowResult::kOutlier;
+    if (reset_ticks_ == 0 || ++contact_outlier_ticks_ < reset_ticks_) return RowResult::kOutlier;
+    // Contact rows have disagreed for reset_after_s: the board is not where the estimate says.
+    // Reset the covariance and take this row ungated.
+    ++auto_resets_;
+    resetCovariance(s_.reset_slope_sigma, s_.reset_height_sigma_m);
+    pphi = p_ * phi;
+    s = phi.dot(pphi) + sigma * sigma;
+  }
+  if (contact_row) contact_outlier_ticks_ = 0;
+  const Vec3 k = pphi / s;
+  theta_ += k * innovation;
+  p_ -= k * pphi.transpose();
+  p_ = 0.5 * (p_ + p_.transpose());
+  ++used_;
+  return RowResult::kUsed;
+}
+
+RowResult PlaneEstimator::addContactRow(const Vec3& tool_b, double force_n, double stiffness_n_per_m,
+                                        double force_sigma_n) {
+  if (!(stiffness_n_per_m > 0.0) || !tool_b.allFinite() || !std::isfinite(force_n)) return RowResult::kSkipped;
+  const Vec3 phi(tool_b.x() - centre_.x(), tool_b.y() - centre_.y(), 1.0);
+  const double y = tool_b.z() + force_n / stiffness_n_per_m;
+  const double sf = force_sigma_n / stiffness_n_per_m;
+  const double sigma = std::sqrt(sf * sf + s_.contact_sigma_m * s_.contact_sigma_m);
+  return update(phi, y, sigma, true);
+}
+
+RowResult PlaneEstimator::addVisionRow(const Vec3& screw_v_b) {
+  if (!screw_v_b.allFinite()) return RowResult::kSkipped;
+  const double speed = screw_v_b.norm();
+  if (screw_v_b.head<2>().norm() < s_.min_vision_speed_m_s) return RowResult::kSkipped;
+  const Vec3 phi(screw_v_b.x() / speed, screw_v_b.y() / speed, 0.0);
+  return update(phi, screw_v_b.z() / speed, s_.vision_sigma_rad, false);
+}
+
+BoardPlane PlaneEstimator::plane() const {
+  BoardPlane p;
+  p.p1 = theta_(0);
+  p.p2 = theta_(1);
+  p.p4 = theta_(2) - theta_(0) * centre_.x() - theta_(1) * centre_.y();
+  return p;
+}
+
+Mat3 PlaneEstimator::thesisCovariance() const {
+  Mat3 j = Mat3::Identity();
+  j(2, 0) = -centre_.x();
+  j(2, 1) = -centre_.y();
+  return j * p_ * j.transpose();
+}
+
+double PlaneEstimator::heightSigma(double x, double y) const {
+  const Vec3 phi(x - centre_.x(), y - centre_.y(), 1.0);
+  return std::sqrt(std::max(0.0, phi.dot(p_ * phi)));
+}
+
+double PlaneEstimator::slopeSigma() const {
+  // Largest eigenvalue of the 2x2 slope block, closed form.
+  const double a = p_(0, 0), b = p_(0, 1), c = p_(1, 1);
+  const double mean = 0.5 * (a + c);
+  const double half_gap = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+  return std::sqrt(std::max(0.0, mean + half_gap));
+}
+
+void StiffnessEstimator::reset(double nominal_n_per_m) {
+  nominal_ = nominal_n_per_m;
+  referenced_ = false;
+  theta_ = Vec2(nominal_n_per_m, 0.0);
+  const double sk = s_.prior_relative_sigma * nominal_n_per_m;
+  const double sc = nominal_n_per_m * 0.01;  // the force at the reference: within 1 cm of depth
+  p_ = Vec2(sk * sk, sc * sc).asDiagonal();
+}
+
+void StiffnessEstimator::setReference(const Vec3& tool_b) {
+  reference_ = tool_b;
+  referenced_ = true;
+}
+
+void StiffnessEstimator::addRow(const Vec3& tool_b, double force_n, double force_sigma_n,
+                                const BoardPlane& plane) {
+  if (!referenced_ || !tool_b.allFinite() || !std::isfinite(force_n)) return;
+  const Vec3 d3 = tool_b - reference_;
+  const double depth = plane.p1 * d3.x() + plane.p2 * d3.y() - d3.z();
+  const Vec2 phi(depth, 1.0);
+  const double sigma = std::max(force_sigma_n, 0.01);
+  const Vec2 pphi = p_ * phi;
+  const double s = phi.dot(pphi) + sigma * sigma;
+  const Vec2 k = pphi / s;
+  theta_ += k * (force_n - phi.dot(theta_));
+  p_ -= k * pphi.transpose();
+  p_ = 0.5 * (p_ + p_.transpose());
+}
+
+double StiffnessEstimator::relativeSigma() const {
+  return theta_(0) > 0.0 ? std::sqrt(std::max(0.0, p_(0, 0))) / theta_(0) : HUGE_VAL;
+}
+
+double StiffnessEstimator::stiffness() const {
+  if (!(relativeSigma() < s_.use_below_relative_sigma)) return nominal_;
+  return std::clamp(theta_(0), s_.min_relative * nominal_, s_.max_relative * nominal_);
+}
+
+}  // namespace vgfc::force

@@ -1,0 +1,141 @@
+// On-line estimate of the board plane (thesis 2.50-2.51) and, optionally, of the contact
+// stiffness k_z (section 2.4: "could also be estimated online").
+//
+// Recursive least squares on two kinds of scalar rows, each weighted by its noise:
+//   (2.50) contact:  Z_m + F / k_z = p1 X_m + p2 Y_m + p4      (tool point from the kinematics,
+//          measured contact force F; the pen tip is F / k_z above the undeformed tool point;
+//          the thesis writes Z_m - F_z / k_z with F_z along the downward gripper z),
+//   (2.51) vision:   p1 X' + p2 Y' - Z' = 0                   (the unconstrained 3-DOF screw
+//          toward the next dot, [J^3_v]^+ (y_r - y), lies in the board while the pen draws;
+//          the row is divided by the speed, so its residual is the screw's angle out of the
+//          plane).
+// Parameters internally are (p1, p2, q), q the height at a centre point in the work area, so
+// the covariance is well conditioned (p4 is the height at the base origin, ~1 m away).
+// Exponential forgetting (a memory time), bounds on the covariance diagonal (no wind-up in
+// directions the data leaves unexcited, e.g. across the first line; a floor keeps it adaptive),
+// gating of outliers by their normalised innovation, and an automatic covariance reset when
+// contact rows stay outliers (the board moved, or a second board). Everything is fixed-size:
+// no allocation.
+#pragma once
+
+#include "force/plane.hpp"
+#include "math/types.hpp"
+
+namespace vgfc::force {
+
+struct PlaneEstimatorSettings {
+  double forgetting_time_s = 30.0;       // lambda = exp(-h / t) per tick; 0 = no forgetting
+  double max_slope_sigma = 0.1;          // covariance bound, slope (rad, per axis)
+  double max_height_sigma_m = 0.05;      // covariance bound, height at the centre
+  double min_slope_sigma = 2e-5;         // covariance floor
+  double min_height_sigma_m = 2e-5;
+  double contact_sigma_m = 2e-4;         // model error of a (2.50) row beyond the force noise
+  double vision_sigma_rad = 0.02;        // noise of a (2.51) row (the screw's angle)
+  double min_vision_speed_m_s = 0.005;   // slower screws give no direction
+  double gate_sigma = 4.0;               // rows beyond this normalised innovation are outliers
+  double reset_after_s = 0.25;           // contact rows all outliers this long: reset (0 = never)
+  double reset_slope_sigma = 0.05;       // covariance after that reset
+  double reset_height_sigma_m = 0.01;
+};
+
+// A plane with the covariance of (p1, p2, height at centre_xy).
+struct PlanePrior {
+  BoardPlane plane;
+  Vec2 centre_xy = Vec2::Zero();
+  Mat3 covariance = Mat3::Identity();
+};
+
+// A prior from a horizontal-ish guess: slope and height standard deviations.
+PlanePrior planePrior(const BoardPlane& plane, const Vec2& centre_xy, double slope_sigma,
+                      double height_sigma_m);
+
+// The least-squares plane through n >= 3 stereo-triangulated board dots (base coordinates),
+// with the covariance that their height error sigma_z_m gives: sigma_z^2 (A^T A)^-1, centred at
+// the dots' centroid. Returns false (and leaves *out) for fewer than 3 points, more than
+// kMaxPriorPoints, non-finite input or dots that are (nearly) collinear.
+constexpr int kMaxPriorPoints = 64;
+bool planePriorFromPoints(const Vec3* points_b, int n, double sigma_z_m, PlanePrior* out);
+
+enum class RowResult { kUsed, kOutlier, kSkipped };
+
+class PlaneEstimator {
+ public:
+  PlaneEstimator(const PlaneEstimatorSettings& settings, double period_s);
+
+  void reset(const PlanePrior& prior);
+  // Once per tick, before its rows: forgetting and the covariance bounds.
+  void beginTick();
+  // A (2.50) row: tool point (undeformed pen tip) from the kinematics, contact force F (N),
+  // the stiffness k_z used and the force noise sigma.
+  RowResult addContactRow(const Vec3& tool_b, double force_n, double stiffness_n_per_m,
+                          double force_sigma_n);
+  // A (2.51) row from the unconstrained 3-DOF vision screw (m/s, base axes).
+  RowResult addVisionRow(const Vec3& screw_v_b);
+
+  BoardPlane plane() const;
+  // Covariance of (p1, p2, q) and of the thesis' (p1, p2, p4).
+  const Mat3& covariance() const { return p_; }
+  Mat3 thesisCovariance() const;
+  const Vec2& centre() const { return centre_; }
+  // Standard deviation of the board height at (x, y) (m).
+  double heightSigma(double x, double y) const;
+  // The largest standard deviation of the slope over directions (rad).
+  double slopeSigma() const;
+
+  long usedRows() const { return used_; }
+  long outlierRows() const { return outliers_; }
+  long automaticResets() const { return auto_resets_; }
+  const PlaneEstimatorSettings& settings() const { return s_; }
+
+ private:
+  RowResult update(const Vec3& phi, double y, double sigma, bool contact_row);
+  void boundCovariance();
+  void resetCovariance(double slope_sigma, double height_sigma);
+
+  PlaneEstimatorSettings s_;
+  double lambda_;
+  int reset_ticks_;
+  Vec3 theta_ = Vec3::Zero();   // p1, p2, q
+  Mat3 p_ = Mat3::Identity();
+  Vec2 centre_ = Vec2::Zero();
+  long used_ = 0;
+  long outliers_ = 0;
+  long auto_resets_ = 0;
+  int contact_outlier_ticks_ = 0;
+};
+
+// The contact stiffness k_z from the contact force against the depth of the tool point below
+// the board: F = k_z d + c, d = p1 (X - X0) + p2 (Y - Y0) - (Z - Z0) with the current slope
+// estimate, centred at the first contact (X0, Y0, Z0), c = k_z times the board's height over Z0
+// there (so the estimate needs no plane offset). The force is the regressand, so its noise
+// causes no bias. The contact transient is what excites it; a prior keeps it at the nominal
+// value until the data says otherwise.
+struct StiffnessSettings {
+  double prior_relative_sigma = 0.5;     // of the nominal
+  double use_below_relative_sigma = 0.1; // report the estimate once it is this good
+  double min_relative = 0.25;            // clamp to [min, max] times the nominal
+  double max_relative = 4.0;
+};
+
+class StiffnessEstimator {
+ public:
+  explicit StiffnessEstimator(const StiffnessSettings& settings) : s_(settings) {}
+  void reset(double nominal_n_per_m);
+  bool referenced() const { return referenced_; }
+  void setReference(const Vec3& tool_b);
+  void addRow(const Vec3& tool_b, double force_n, double force_sigma_n, const BoardPlane& plane);
+  // The estimate once it is good enough, else the nominal value.
+  double stiffness() const;
+  double estimate() const { return theta_(0); }
+  double relativeSigma() const;
+
+ private:
+  StiffnessSettings s_;
+  double nominal_ = 400.0;
+  bool referenced_ = false;
+  Vec3 reference_ = Vec3::Zero();
+  Vec2 theta_ = Vec2::Zero();
+  Mat2 p_ = Mat2::Identity();
+};
+
+}  // namespace vgfc::force
