@@ -20,7 +20,7 @@ namespace vgfc::sim {
 
 struct ContactConfig {
   double stiffness_n_per_m = 400.0;          // k_z of (2.46)
-  double lateral_stiffness_n_per_m = 500.0;  // k_t, the pen's bending
+  double lateral_stiffness_n_per_m = 1000.0; // k_t, the pen's bending
   double mu_static = 0.35;
   double mu_kinetic = 0.25;
   double stick_speed_m_s = 0.005;

@@ -30,6 +30,10 @@ bool checkForceSettings(const ForceSettings& s, const char** bad_key) {
        "max_speed_m_s >= approach_speed_m_s"},
       {nonNegative(s.vision_gain_per_s), "vision_gain_per_s >= 0"},
       {nonNegative(s.vision_height_sigma_m), "vision_height_sigma_m >= 0"},
+      {nonNegative(s.vision_noise_m), "vision_noise_m >= 0"},
+      {positive(s.plane_rows_band), "plane_rows_band > 0"},
+      {nonNegative(s.stiffness_probe_s), "stiffness_probe_s >= 0"},
+      {nonNegative(s.stiffness_probe_fraction) && s.stiffness_probe_fraction <= 2.0, "stiffness_probe_fraction 0..2"},
       {s.signal.jr3_filter >= 0 && s.signal.jr3_filter <= kJr3MaxFilter, "signal.jr3_filter 0..6"},
       {nonNegative(s.signal.lowpass_hz), "signal.lowpass_hz >= 0"},
       {positive(s.signal.tare_s), "signal.tare_s > 0"},
@@ -52,6 +56,7 @@ bool checkForceSettings(const ForceSettings& s, const char** bad_key) {
       {positive(s.plane.contact_sigma_m), "plane.contact_sigma_m > 0"},
       {positive(s.plane.vision_sigma_rad), "plane.vision_sigma_rad > 0"},
       {nonNegative(s.plane.min_vision_speed_m_s), "plane.min_vision_speed_m_s >= 0"},
+      {nonNegative(s.plane.vision_correlation_s), "plane.vision_correlation_s >= 0"},
       {positive(s.plane.gate_sigma), "plane.gate_sigma > 0"},
       {nonNegative(s.plane.reset_after_s), "plane.reset_after_s >= 0"},
       {positive(s.plane.reset_slope_sigma), "plane.reset_slope_sigma > 0"},
@@ -99,13 +104,16 @@ ForceController::ForceController(const ForceSettings& settings)
       signal_(settings.signal, settings.period_s),
       detector_(settings.detector),
       plane_(settings.plane, settings.period_s),
-      stiffness_(settings.stiffness) {
+      stiffness_(settings.stiffness),
+      probe_ticks_(static_cast<int>(std::lround(settings.stiffness_probe_s / settings.period_s))) {
   stiffness_.reset(settings.stiffness_n_per_m);
 }
 
 void ForceController::resetPlane(const PlanePrior& prior) {
   plane_.reset(prior);
   stiffness_.reset(s_.stiffness_n_per_m);
+  probed_ = false;
+  probe_ticks_left_ = 0;
 }
 
 void ForceController::startApproach() {
@@ -139,6 +147,7 @@ ForceCommand ForceController::faultCommand(ForceStatus status) {
 
 Vec3 ForceController::tangentialMotion(const ForceInput& in) const {
   if (!in.vision_valid) return Vec3::Zero();
+  if (!s_.vision_feed_forward) return Vec3(in.vision_xy_dot.x(), in.vision_xy_dot.y(), 0.0);
   return combinedLaw(0.0, in.vision_xy_dot, plane_.plane());  // (2.48): stay parallel to the board
 }
 
@@ -173,21 +182,31 @@ Vec3 ForceController::returnVelocity(const ForceInput& in) const {
 }
 
 Vec3 ForceController::contactVelocity(const ForceInput& in) {
-  const double vz = forceLawVelocity(s_.force_ref_n, signal_.last().filtered_n, s_.gain_m_per_n_s,
+  double force_ref = s_.force_ref_n;
+  if (probe_ticks_left_ > 0) {
+    if (2 * probe_ticks_left_ > probe_ticks_) force_ref *= 1.0 + s_.stiffness_probe_fraction;
+    --probe_ticks_left_;
+  }
+  const double vz = forceLawVelocity(force_ref, signal_.last().filtered_n, s_.gain_m_per_n_s,
                                      s_.contact_speed_m_s, s_.release_speed_m_s);  // (2.47)
   const Vec2 xy = in.vision_valid ? in.vision_xy_dot : Vec2::Zero();
+  if (!s_.vision_feed_forward) return Vec3(xy.x(), xy.y(), vz);
   return combinedLaw(vz, xy, plane_.plane());  // (2.49)
 }
 
 void ForceController::updateEstimates(const ForceInput& in) {
   const ForceReading& r = signal_.last();
   const double sigma = std::max(r.noise_sigma_n, s_.detector.sigma_floor_n);
-  // Rows of the spring of (2.46) only where the pen surely presses.
+  // Rows of the spring of (2.46) only where the pen surely presses. The plane takes them only
+  // near F_r: there an error in k_z shifts every row alike (an offset of F_r dk / k^2) instead
+  // of tilting the plane toward the touch-down transient.
   if (r.filtered_n > 0.3 * s_.force_ref_n) {
-    if (s_.estimate_stiffness) stiffness_.addRow(in.tool_b, r.contact_n, sigma, plane_.plane());
-    plane_.addContactRow(in.tool_b, r.contact_n, stiffness(), sigma);  // (2.50)
+    if (s_.estimate_stiffness) stiffness_.addRow(in.tool_b, r.contact_n, sigma);
+    if (probe_ticks_left_ == 0 && std::abs(r.filtered_n - s_.force_ref_n) < s_.plane_rows_band * s_.force_ref_n) {
+      plane_.addContactRow(in.tool_b, r.contact_n, stiffness(), sigma);  // (2.50)
+    }
   }
-  if (in.vision_valid) plane_.addVisionRow(in.vision_screw_v);  // (2.51)
+  if (in.vision_valid) plane_.addVisionRow(in.vision_screw_v, s_.vision_gain_per_s * s_.vision_noise_m);  // (2.51)
 }
 
 ForceCommand ForceController::step(const ForceInput& in) {
@@ -221,10 +240,21 @@ ForceCommand ForceController::step(const ForceInput& in) {
       if (detector_.onset(r.contact_n, r.noise_sigma_n)) {
         detector_.reset();
         phase_ = ContactPhase::kContact;
-        if (s_.estimate_stiffness && !stiffness_.referenced()) stiffness_.setReference(in.tool_b);
+        signal_.keepTaring(false);
+        if (s_.estimate_stiffness) {
+          stiffness_.touchDown(in.tool_b);
+          if (!probed_) probe_ticks_left_ = probe_ticks_;
+          probed_ = true;
+        }
         v = contactVelocity(in);
+      } else if (phase_ == ContactPhase::kApproach) {
+        // Far from the board the pen is surely free: every sample refines the tare.
+        const BoardPlane p = plane_.plane();
+        const double sigma = plane_.heightSigma(in.tool_b.x(), in.tool_b.y()) * p.upNormal().z();
+        signal_.keepTaring(p.distanceAbove(in.tool_b) > s_.guard_m + 3.0 * sigma);
+        v = approachVelocity(in);
       } else {
-        v = phase_ == ContactPhase::kApproach ? approachVelocity(in) : returnVelocity(in);
+        v = returnVelocity(in);
       }
       break;
     case ContactPhase::kContact:

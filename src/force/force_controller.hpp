@@ -12,7 +12,8 @@
 //   contact   -> the combined law (2.49) with the force law saturated at contact_speed toward
 //                the board, so the command is continuous at the hand-over: no force spike. The
 //                plane estimator takes a (2.50) row and a (2.51) row per tick, the stiffness
-//                estimator a row.
+//                estimator a row (with estimate_stiffness, the first touch-down after a plane
+//                reset raises F_r briefly: a probe that moves the pen F_r / 2 k_z deeper).
 //   lost      -> the force only says Z <= Z0 (section 2.4), so return to the board using the
 //                vision: the pen's height above the board from the unconstrained screw toward
 //                the next dot (its normal component / K_v), approached like the approach phase.
@@ -33,9 +34,11 @@ namespace vgfc::force {
 struct ForceSettings {
   double period_s = 0.004;                // control period h (250 Hz)
   double force_ref_n = 2.0;               // F_r
-  double gain_m_per_n_s = 0.0125;         // K_F of (2.47); see docs/force-control.md
+  double gain_m_per_n_s = 0.00625;        // K_F of (2.47): K_F k_z T_rob = 1/4 (docs/force-control.md)
   double stiffness_n_per_m = 400.0;       // nominal k_z of (2.46)
-  bool estimate_stiffness = true;
+  bool estimate_stiffness = false;        // on-line k_z (StiffnessEstimator)
+  double stiffness_probe_s = 1.0;         // with it: F_r raised by probe_fraction for the first
+  double stiffness_probe_fraction = 0.5;  //   half of this after the first touch-down, to excite it
   double contact_speed_m_s = 0.01;        // toward the board wherever contact may come
   double approach_speed_m_s = 0.05;       // toward the board while it is surely far
   double approach_gain_per_s = 4.0;       // approach speed per metre of height beyond the guard
@@ -44,6 +47,9 @@ struct ForceSettings {
   double max_speed_m_s = 0.25;            // limit on the whole command
   double vision_gain_per_s = 1.0;         // K_v in the unconstrained screw (reads a height from it)
   double vision_height_sigma_m = 0.004;   // its uncertainty, for the guard when contact is lost
+  double vision_noise_m = 0.001;          // random noise of the vision's tip-to-dot vector (2.51 rows)
+  bool vision_feed_forward = true;        // (2.48); off gives force control alone along z
+  double plane_rows_band = 0.3;           // (2.50) rows while |F - F_r| < band F_r
   ForceSignalSettings signal;
   ContactDetectorSettings detector;
   PlaneEstimatorSettings plane;
@@ -114,6 +120,9 @@ class ForceController {
   ContactPhase phase_ = ContactPhase::kIdle;
   ForceStatus fault_ = ForceStatus::kOk;
   long losses_ = 0;
+  int probe_ticks_left_ = 0;
+  int probe_ticks_ = 0;
+  bool probed_ = false;
 };
 
 }  // namespace vgfc::force

@@ -24,13 +24,15 @@ ForceSignal::ForceSignal(const ForceSignalSettings& settings, double period_s)
     : settings_(settings),
       period_s_(period_s),
       lowpass_(FirstOrderLag<double>::fromCutoff(settings.lowpass_hz, period_s)),
-      noise_pole_(lagPole(settings.noise_memory_s, period_s)),
-      tare_ticks_(std::max(1, static_cast<int>(std::lround(settings.tare_s / period_s)))) {}
+      noise_pole_(lagPole(std::max(settings.noise_memory_s, kMinNoiseMemorySamples * period_s), period_s)),
+      tare_ticks_(std::max(kMinTareSamples, static_cast<int>(std::lround(settings.tare_s / period_s)))) {}
 
 void ForceSignal::startTare() {
   tare_left_ = tare_ticks_;
   tare_sum_.setZero();
   tare_sum_sq_ = 0.0;
+  tare_count_ = 0;
+  tare_open_ = false;
 }
 
 SignalStatus ForceSignal::update(const WrenchSample& sample, ForceReading* out) {
@@ -39,9 +41,14 @@ SignalStatus ForceSignal::update(const WrenchSample& sample, ForceReading* out) 
   const Vec3 tared = sample.force_b - offset_;
   if (tared.norm() > settings_.force_limit_n) return SignalStatus::kOverLimit;
 
-  if (tare_left_ > 0) {
+  if (tare_open_) {
+    tare_sum_ += sample.force_b;
+    ++tare_count_;
+    offset_ = tare_sum_ / static_cast<double>(tare_count_);
+  } else if (tare_left_ > 0) {
     tare_sum_ += sample.force_b;
     tare_sum_sq_ += sample.force_b.z() * sample.force_b.z();
+    ++tare_count_;
     if (--tare_left_ == 0) {
       const double n = tare_ticks_;
       offset_ = tare_sum_ / n;

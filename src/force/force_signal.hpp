@@ -14,6 +14,9 @@
 namespace vgfc::force {
 
 constexpr int kJr3MaxFilter = 6;
+// Enough samples for a usable offset and a first noise estimate at any rate (1.7 s at 15 Hz).
+constexpr int kMinTareSamples = 25;
+constexpr int kMinNoiseMemorySamples = 64;
 // Cutoff of stage `stage` (1-based) of the JR3 cascade: rate / 16 / 4^(stage - 1) (500, 125,
 // 31.25, 7.8, 1.95, 0.49 Hz at 8 kHz). Filter channel n passes through stages 1..n.
 double jr3StageCutoffHz(int stage, double dsp_rate_hz = 8000.0);
@@ -21,8 +24,8 @@ double jr3StageCutoffHz(int stage, double dsp_rate_hz = 8000.0);
 struct ForceSignalSettings {
   int jr3_filter = 2;            // JR3 filter channel, 0 (unfiltered) .. 6; 2 = 125 Hz (thesis 3.3)
   double lowpass_hz = 8.0;       // our first-order low-pass on F (0 = off)
-  double tare_s = 0.2;           // the tare window
-  double noise_memory_s = 1.0;   // time constant of the running noise estimate
+  double tare_s = 0.2;           // the tare window (at least kMinTareSamples samples)
+  double noise_memory_s = 1.0;   // time constant of the running noise estimate (>= 64 samples)
   double force_limit_n = 15.0;   // |tared force| beyond this is a fault
 };
 
@@ -47,8 +50,11 @@ class ForceSignal {
   ForceSignal(const ForceSignalSettings& settings, double period_s);
 
   // Starts a tare: the next tare_s of samples are averaged into the offset (hold still, free of
-  // contact). Until it ends, readings are relative to the previous tare.
+  // contact). Until it ends, readings are relative to the previous tare. While the tare is kept
+  // open afterwards (keepTaring(true): the pen is surely free, e.g. far from the board), every
+  // further sample refines the average; keepTaring(false) freezes it.
   void startTare();
+  void keepTaring(bool open) { tare_open_ = open && tared_; }
   bool taring() const { return tare_left_ > 0; }
   bool tared() const { return tared_; }
   const Vec3& offset() const { return offset_; }
@@ -71,6 +77,8 @@ class ForceSignal {
   Vec3 offset_ = Vec3::Zero();
   Vec3 tare_sum_ = Vec3::Zero();
   double tare_sum_sq_ = 0.0;
+  long tare_count_ = 0;
+  bool tare_open_ = false;
   double noise_var_ = 0.0;
   bool have_previous_ = false;
   double previous_contact_ = 0.0;

@@ -57,7 +57,8 @@ PlaneEstimator::PlaneEstimator(const PlaneEstimatorSettings& settings, double pe
       lambda_(settings.forgetting_time_s > 0.0 ? std::exp(-period_s / settings.forgetting_time_s) : 1.0),
       reset_ticks_(settings.reset_after_s > 0.0
                        ? std::max(1, static_cast<int>(std::lround(settings.reset_after_s / period_s)))
-                       : 0) {
+                       : 0),
+      vision_inflation_(std::sqrt(std::max(1.0, 2.0 * settings.vision_correlation_s / period_s))) {
   reset(planePrior(BoardPlane{}, Vec2::Zero(), settings.max_slope_sigma, settings.max_height_sigma_m));
 }
 
@@ -128,12 +129,13 @@ RowResult PlaneEstimator::addContactRow(const Vec3& tool_b, double force_n, doub
   return update(phi, y, sigma, true);
 }
 
-RowResult PlaneEstimator::addVisionRow(const Vec3& screw_v_b) {
-  if (!screw_v_b.allFinite()) return RowResult::kSkipped;
+RowResult PlaneEstimator::addVisionRow(const Vec3& screw_v_b, double screw_noise_m_s) {
+  if (!screw_v_b.allFinite() || !std::isfinite(screw_noise_m_s)) return RowResult::kSkipped;
   const double speed = screw_v_b.norm();
   if (screw_v_b.head<2>().norm() < s_.min_vision_speed_m_s) return RowResult::kSkipped;
   const Vec3 phi(screw_v_b.x() / speed, screw_v_b.y() / speed, 0.0);
-  return update(phi, screw_v_b.z() / speed, s_.vision_sigma_rad, false);
+  const double sigma = std::hypot(s_.vision_sigma_rad, screw_noise_m_s / speed) * vision_inflation_;
+  return update(phi, screw_v_b.z() / speed, sigma, false);
 }
 
 BoardPlane PlaneEstimator::plane() const {
@@ -173,17 +175,20 @@ void StiffnessEstimator::reset(double nominal_n_per_m) {
   p_ = Vec2(sk * sk, sc * sc).asDiagonal();
 }
 
-void StiffnessEstimator::setReference(const Vec3& tool_b) {
+void StiffnessEstimator::touchDown(const Vec3& tool_b) {
   reference_ = tool_b;
   referenced_ = true;
+  // A fresh intercept: the force at the new reference is unknown (within 1 cm of depth).
+  const double sc = nominal_ * 0.01;
+  theta_(1) = 0.0;
+  p_(0, 1) = p_(1, 0) = 0.0;
+  p_(1, 1) = sc * sc;
 }
 
-void StiffnessEstimator::addRow(const Vec3& tool_b, double force_n, double force_sigma_n,
-                                const BoardPlane& plane) {
+void StiffnessEstimator::addRow(const Vec3& tool_b, double force_n, double force_sigma_n) {
   if (!referenced_ || !tool_b.allFinite() || !std::isfinite(force_n)) return;
-  const Vec3 d3 = tool_b - reference_;
-  const double depth = plane.p1 * d3.x() + plane.p2 * d3.y() - d3.z();
-  const Vec2 phi(depth, 1.0);
+  if ((tool_b.head<2>() - reference_.head<2>()).norm() > s_.radius_m) return;
+  const Vec2 phi(reference_.z() - tool_b.z(), 1.0);
   const double sigma = std::max(force_sigma_n, 0.01);
   const Vec2 pphi = p_ * phi;
   const double s = phi.dot(pphi) + sigma * sigma;

@@ -24,13 +24,14 @@
 namespace vgfc::force {
 
 struct PlaneEstimatorSettings {
-  double forgetting_time_s = 30.0;       // lambda = exp(-h / t) per tick; 0 = no forgetting
+  double forgetting_time_s = 120.0;      // lambda = exp(-h / t) per tick; 0 = no forgetting
   double max_slope_sigma = 0.1;          // covariance bound, slope (rad, per axis)
   double max_height_sigma_m = 0.05;      // covariance bound, height at the centre
   double min_slope_sigma = 2e-5;         // covariance floor
   double min_height_sigma_m = 2e-5;
   double contact_sigma_m = 2e-4;         // model error of a (2.50) row beyond the force noise
-  double vision_sigma_rad = 0.02;        // noise of a (2.51) row (the screw's angle)
+  double vision_sigma_rad = 0.01;        // noise floor of a (2.51) row (the screw's angle)
+  double vision_correlation_s = 0.1;     // the vision noise's correlation time (tracked features)
   double min_vision_speed_m_s = 0.005;   // slower screws give no direction
   double gate_sigma = 4.0;               // rows beyond this normalised innovation are outliers
   double reset_after_s = 0.25;           // contact rows all outliers this long: reset (0 = never)
@@ -69,8 +70,11 @@ class PlaneEstimator {
   // the stiffness k_z used and the force noise sigma.
   RowResult addContactRow(const Vec3& tool_b, double force_n, double stiffness_n_per_m,
                           double force_sigma_n);
-  // A (2.51) row from the unconstrained 3-DOF vision screw (m/s, base axes).
-  RowResult addVisionRow(const Vec3& screw_v_b);
+  // A (2.51) row from the unconstrained 3-DOF vision screw (m/s, base axes) whose components
+  // have the noise screw_noise_m_s: the row's sigma is hypot(vision_sigma_rad, noise / speed),
+  // times sqrt(2 t_c / h) for noise correlated over t_c (the variance of a mean of correlated
+  // samples), so that rows at every tick do not count as independent.
+  RowResult addVisionRow(const Vec3& screw_v_b, double screw_noise_m_s = 0.0);
 
   BoardPlane plane() const;
   // Covariance of (p1, p2, q) and of the thesis' (p1, p2, p4).
@@ -95,6 +99,7 @@ class PlaneEstimator {
   PlaneEstimatorSettings s_;
   double lambda_;
   int reset_ticks_;
+  double vision_inflation_;
   Vec3 theta_ = Vec3::Zero();   // p1, p2, q
   Mat3 p_ = Mat3::Identity();
   Vec2 centre_ = Vec2::Zero();
@@ -105,14 +110,17 @@ class PlaneEstimator {
 };
 
 // The contact stiffness k_z from the contact force against the depth of the tool point below
-// the board: F = k_z d + c, d = p1 (X - X0) + p2 (Y - Y0) - (Z - Z0) with the current slope
-// estimate, centred at the first contact (X0, Y0, Z0), c = k_z times the board's height over Z0
-// there (so the estimate needs no plane offset). The force is the regressand, so its noise
-// causes no bias. The contact transient is what excites it; a prior keeps it at the nominal
-// value until the data says otherwise.
+// the board, F = k_z d + c, d = Z0 - Z, at each touch-down: the tool's height Z0 where contact
+// was detected is the reference, c (k_z times the board's height over Z0) is a fresh unknown at
+// every touch-down, so no plane offset is needed. Rows count only within radius_m of where the
+// pen touched down, where the board's height is that of the reference: elsewhere an error in the
+// slope estimate would enter d while the force control holds F constant, and pull k_z low.
+// The force is the regressand, so its noise causes no bias. The touch-down transient (F from 0
+// to F_r while Z falls F_r / k_z) is what excites it; a prior keeps the nominal value until then.
 struct StiffnessSettings {
+  double radius_m = 0.003;
   double prior_relative_sigma = 0.5;     // of the nominal
-  double use_below_relative_sigma = 0.1; // report the estimate once it is this good
+  double use_below_relative_sigma = 0.15; // report the estimate once it is this good
   double min_relative = 0.25;            // clamp to [min, max] times the nominal
   double max_relative = 4.0;
 };
@@ -121,9 +129,9 @@ class StiffnessEstimator {
  public:
   explicit StiffnessEstimator(const StiffnessSettings& settings) : s_(settings) {}
   void reset(double nominal_n_per_m);
-  bool referenced() const { return referenced_; }
-  void setReference(const Vec3& tool_b);
-  void addRow(const Vec3& tool_b, double force_n, double force_sigma_n, const BoardPlane& plane);
+  // A touch-down at the tool point tool_b.
+  void touchDown(const Vec3& tool_b);
+  void addRow(const Vec3& tool_b, double force_n, double force_sigma_n);
   // The estimate once it is good enough, else the nominal value.
   double stiffness() const;
   double estimate() const { return theta_(0); }
