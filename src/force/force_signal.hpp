@@ -89,11 +89,12 @@ class ForceSignal {
 // any noise level and sample rate:
 //   onset: g = max(0, g + F - k s),            contact when g > h s;
 //   loss:  g = max(0, g + level - F),          lost when g > h s,
-// s = max(noise sigma, sigma_floor). With k = 1 and h = 5 a false onset takes about 1e5
-// samples on average, and a 1 N step at 0.5 N noise is seen in about 6.
+// s = max(noise sigma, sigma_floor). With k = 1 and h = 6 a false onset takes about 8e5
+// samples on average (Siegmund's approximation; an hour at 250 Hz), and a 1 N step at 0.5 N
+// noise is seen in about 7.
 struct ContactDetectorSettings {
   double onset_drift_sigma = 1.0;
-  double onset_threshold_sigma = 5.0;
+  double onset_threshold_sigma = 6.0;
   double loss_level_fraction = 0.25;   // of F_r: the force below which samples count as "lost"
   double loss_threshold_sigma = 5.0;
   double sigma_floor_n = 0.05;
