@@ -79,9 +79,9 @@ struct TickRecord {
 // set-point (one-sample trajectory), advance the cell one period.
 class ForceLoop {
  public:
-  ForceLoop(const force::ForceSettings& s, const sim::ForceCellConfig& cell, const IdealVisionConfig& vision,
+  ForceLoop(const force::ForceSettings& s, const sim::ForceCellConfig& cell, const IdealVisionConfig& vision_config,
             const Vec3& tool_start_b)
-      : controller(s), cell_(cell, tool_start_b), vision(vision, s.period_s), setpoint_(tool_start_b),
+      : controller(s), cell_(cell, tool_start_b), vision(vision_config, s.period_s), setpoint_(tool_start_b),
         h_(s.period_s) {}
 
   force::ForceCommand tick(bool vision_on = true) {
