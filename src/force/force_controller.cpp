@@ -28,7 +28,6 @@ bool checkForceSettings(const ForceSettings& s, const char** bad_key) {
       {nonNegative(s.guard_m), "guard_m >= 0"},
       {positive(s.max_speed_m_s) && s.max_speed_m_s >= s.approach_speed_m_s,
        "max_speed_m_s >= approach_speed_m_s"},
-      {nonNegative(s.vision_gain_per_s), "vision_gain_per_s >= 0"},
       {nonNegative(s.vision_height_sigma_m), "vision_height_sigma_m >= 0"},
       {nonNegative(s.vision_noise_m), "vision_noise_m >= 0"},
       {positive(s.plane_rows_band), "plane_rows_band > 0"},
@@ -55,10 +54,12 @@ bool checkForceSettings(const ForceSettings& s, const char** bad_key) {
        "plane.min_height_sigma_m < plane.max_height_sigma_m"},
       {positive(s.plane.contact_sigma_m), "plane.contact_sigma_m > 0"},
       {positive(s.plane.vision_sigma_rad), "plane.vision_sigma_rad > 0"},
-      {nonNegative(s.plane.min_vision_speed_m_s), "plane.min_vision_speed_m_s >= 0"},
+      {nonNegative(s.plane.min_vision_offset_m), "plane.min_vision_offset_m >= 0"},
       {nonNegative(s.plane.vision_correlation_s), "plane.vision_correlation_s >= 0"},
       {positive(s.plane.gate_sigma), "plane.gate_sigma > 0"},
       {nonNegative(s.plane.reset_after_s), "plane.reset_after_s >= 0"},
+      {nonNegative(s.plane.drift_time_s), "plane.drift_time_s >= 0"},
+      {positive(s.plane.drift_sigma), "plane.drift_sigma > 0"},
       {positive(s.plane.reset_slope_sigma), "plane.reset_slope_sigma > 0"},
       {positive(s.plane.reset_height_sigma_m), "plane.reset_height_sigma_m > 0"},
       {positive(s.stiffness.prior_relative_sigma), "stiffness.prior_relative_sigma > 0"},
@@ -170,9 +171,9 @@ Vec3 ForceController::returnVelocity(const ForceInput& in) const {
   const BoardPlane p = plane_.plane();
   const Vec3 n = p.upNormal();
   double height, sigma;
-  if (in.vision_valid && s_.vision_gain_per_s > 0.0) {
-    // The screw toward the dot on the board: its normal component is K_v times the height.
-    height = -n.dot(in.vision_screw_v) / s_.vision_gain_per_s;
+  if (in.vision_valid) {
+    // The displacement toward the dot on the board: its normal component is the height.
+    height = -n.dot(in.vision_offset_b);
     sigma = s_.vision_height_sigma_m;
   } else {
     height = p.distanceAbove(in.tool_b);
@@ -206,13 +207,13 @@ void ForceController::updateEstimates(const ForceInput& in) {
       plane_.addContactRow(in.tool_b, r.contact_n, stiffness(), sigma);  // (2.50)
     }
   }
-  if (in.vision_valid) plane_.addVisionRow(in.vision_screw_v, s_.vision_gain_per_s * s_.vision_noise_m);  // (2.51)
+  if (in.vision_valid) plane_.addVisionRow(in.vision_offset_b, s_.vision_noise_m);  // (2.51)
 }
 
 ForceCommand ForceController::step(const ForceInput& in) {
   if (phase_ == ContactPhase::kFault) return faultCommand(fault_);
   if (!in.tool_b.allFinite() ||
-      (in.vision_valid && !(in.vision_xy_dot.allFinite() && in.vision_screw_v.allFinite()))) {
+      (in.vision_valid && !(in.vision_xy_dot.allFinite() && in.vision_offset_b.allFinite()))) {
     return faultCommand(ForceStatus::kNonFiniteInput);
   }
   ForceReading r;

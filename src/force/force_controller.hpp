@@ -15,8 +15,8 @@
 //                estimator a row (with estimate_stiffness, the first touch-down after a plane
 //                reset raises F_r briefly: a probe that moves the pen F_r / 2 k_z deeper).
 //   lost      -> the force only says Z <= Z0 (section 2.4), so return to the board using the
-//                vision: the pen's height above the board from the unconstrained screw toward
-//                the next dot (its normal component / K_v), approached like the approach phase.
+//                vision: the pen's height above the board is the normal component of the
+//                unconstrained displacement toward the next dot, approached like the approach.
 //   fault     -> a non-finite wrench or input, a saturated sensor or a force beyond the limit:
 //                latched, and every step returns the fault with a zero velocity that must not be
 //                sent (status != kOk) until clearFault().
@@ -45,8 +45,7 @@ struct ForceSettings {
   double release_speed_m_s = 0.02;        // the force law's limit away from the board
   double guard_m = 0.005;                 // band above the board (+ 3 sigma) entered at contact speed
   double max_speed_m_s = 0.25;            // limit on the whole command
-  double vision_gain_per_s = 1.0;         // K_v in the unconstrained screw (reads a height from it)
-  double vision_height_sigma_m = 0.004;   // its uncertainty, for the guard when contact is lost
+  double vision_height_sigma_m = 0.002;   // uncertainty of the vision's height, for the guard when lost
   double vision_noise_m = 0.001;          // random noise of the vision's tip-to-dot vector (2.51 rows)
   bool vision_feed_forward = true;        // (2.48); off gives force control alone along z
   double plane_rows_band = 0.3;           // (2.50) rows while |F - F_r| < band F_r
@@ -69,7 +68,8 @@ struct ForceInput {
   Vec3 tool_b = Vec3::Zero();          // tool point (undeformed pen tip) from the kinematics
   bool vision_valid = false;
   Vec2 vision_xy_dot = Vec2::Zero();   // (X', Y') = K_v [J^3_v,c]^+ (y_r - y), (2.23-2.25)
-  Vec3 vision_screw_v = Vec3::Zero();  // K_v [J^3_v]^+ (y_r - y), unconstrained (2.51)
+  Vec3 vision_offset_b = Vec3::Zero(); // [J^3_v]^+ (y_r - y), unconstrained (2.51): the tip-to-dot
+                                       // displacement the vision sees (m, base axes, linearised)
 };
 
 struct ForceCommand {

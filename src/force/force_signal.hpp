@@ -14,8 +14,9 @@
 namespace vgfc::force {
 
 constexpr int kJr3MaxFilter = 6;
-// Enough samples for a usable offset and a first noise estimate at any rate (1.7 s at 15 Hz).
-constexpr int kMinTareSamples = 25;
+// Enough samples for a usable offset (0.07 N at 0.5 N noise) and a first noise estimate at any
+// rate (3.3 s at 15 Hz).
+constexpr int kMinTareSamples = 50;
 constexpr int kMinNoiseMemorySamples = 64;
 // Cutoff of stage `stage` (1-based) of the JR3 cascade: rate / 16 / 4^(stage - 1) (500, 125,
 // 31.25, 7.8, 1.95, 0.49 Hz at 8 kHz). Filter channel n passes through stages 1..n.
@@ -24,7 +25,7 @@ double jr3StageCutoffHz(int stage, double dsp_rate_hz = 8000.0);
 struct ForceSignalSettings {
   int jr3_filter = 2;            // JR3 filter channel, 0 (unfiltered) .. 6; 2 = 125 Hz (thesis 3.3)
   double lowpass_hz = 8.0;       // our first-order low-pass on F (0 = off)
-  double tare_s = 0.2;           // the tare window (at least kMinTareSamples samples)
+  double tare_s = 0.5;           // the tare window (at least kMinTareSamples samples)
   double noise_memory_s = 1.0;   // time constant of the running noise estimate (>= 64 samples)
   double force_limit_n = 15.0;   // |tared force| beyond this is a fault
 };

@@ -169,4 +169,20 @@ double maxStableGain(const ForceLoopModel& m) {
   return 0.5 * (lo + hi);
 }
 
+double chooseGain(const ForceLoopModel& m, double noise_n, double budget_n) {
+  const double critical = 1.0 / (4.0 * m.stiffness_n_per_m * m.robot_lag_s);
+  auto noise = [&](double k) {
+    const LoopAnalysis a = analyseForceLoop(m, k);
+    return a.stable ? noise_n * a.force_noise_gain : HUGE_VAL;
+  };
+  if (noise(critical) <= budget_n) return critical;
+  // The noise grows with the gain: bisect on it below the critical gain.
+  double lo = 0.0, hi = critical;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (noise(mid) <= budget_n ? lo : hi) = mid;
+  }
+  return lo;
+}
+
 }  // namespace vgfc::force

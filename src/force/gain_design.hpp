@@ -41,6 +41,10 @@ Eigen::MatrixXd closedLoopMatrix(const ForceLoopModel& m, double gain_m_per_n_s)
 LoopAnalysis analyseForceLoop(const ForceLoopModel& m, double gain_m_per_n_s);
 // The gain at which the spectral radius reaches one (the stable range is (0, that)).
 double maxStableGain(const ForceLoopModel& m);
+// The design rule of docs/force-control.md: K_F = 1 / (4 k_z T_rob) (the continuous loop
+// K_F k_z / (s (s T_rob + 1)) critically damped), lowered if needed until the stationary RMS of
+// the true force error from sensor noise of noise_n is at most budget_n.
+double chooseGain(const ForceLoopModel& m, double noise_n, double budget_n);
 // The exact zero-order-hold discretisation of x' = A x + B u over h: (Phi, Gamma).
 void discretiseZoh(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double h, Eigen::MatrixXd* phi,
                    Eigen::MatrixXd* gamma);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "math/filters.hpp"
+
 namespace vgfc::force {
 
 PlanePrior planePrior(const BoardPlane& plane, const Vec2& centre_xy, double slope_sigma,
@@ -58,7 +60,12 @@ PlaneEstimator::PlaneEstimator(const PlaneEstimatorSettings& settings, double pe
       reset_ticks_(settings.reset_after_s > 0.0
                        ? std::max(1, static_cast<int>(std::lround(settings.reset_after_s / period_s)))
                        : 0),
-      vision_inflation_(std::sqrt(std::max(1.0, 2.0 * settings.vision_correlation_s / period_s))) {
+      vision_inflation_(std::sqrt(std::max(1.0, 2.0 * settings.vision_correlation_s / period_s))),
+      drift_pole_(lagPole(settings.drift_time_s, period_s)),
+      // The EWMA of unit white noise has the variance (1 - a) / (1 + a).
+      drift_limit_(settings.drift_time_s > 0.0
+                       ? settings.drift_sigma * std::sqrt((1.0 - drift_pole_) / (1.0 + drift_pole_))
+                       : HUGE_VAL) {
   reset(planePrior(BoardPlane{}, Vec2::Zero(), settings.max_slope_sigma, settings.max_height_sigma_m));
 }
 
@@ -67,6 +74,7 @@ void PlaneEstimator::reset(const PlanePrior& prior) {
   theta_ = Vec3(prior.plane.p1, prior.plane.p2, prior.plane.height(centre_.x(), centre_.y()));
   p_ = 0.5 * (prior.covariance + prior.covariance.transpose());
   contact_outlier_ticks_ = 0;
+  drift_ = 0.0;
   boundCovariance();
 }
 
@@ -99,6 +107,19 @@ RowResult PlaneEstimator::update(const Vec3& phi, double y, double sigma, bool c
   double s = phi.dot(pphi) + sigma * sigma;
   const double innovation = y - phi.dot(theta_);
   if (!std::isfinite(innovation) || !(s > 0.0)) return RowResult::kSkipped;
+  if (contact_row) {
+    const double nu = std::clamp(innovation / std::sqrt(s), -s_.gate_sigma, s_.gate_sigma);
+    drift_ = drift_pole_ * drift_ + (1.0 - drift_pole_) * nu;
+    if (std::abs(drift_) > drift_limit_) {
+      // The rows agree with each other, not with the estimate: the board has moved.
+      ++auto_resets_;
+      drift_ = 0.0;
+      contact_outlier_ticks_ = 0;
+      resetCovariance(s_.reset_slope_sigma, s_.reset_height_sigma_m);
+      pphi = p_ * phi;
+      s = phi.dot(pphi) + sigma * sigma;
+    }
+  }
   if (innovation * innovation > s_.gate_sigma * s_.gate_sigma * s) {
     ++outliers_;
     if (!contact_row) return RowResult::kOutlier;
@@ -129,13 +150,13 @@ RowResult PlaneEstimator::addContactRow(const Vec3& tool_b, double force_n, doub
   return update(phi, y, sigma, true);
 }
 
-RowResult PlaneEstimator::addVisionRow(const Vec3& screw_v_b, double screw_noise_m_s) {
-  if (!screw_v_b.allFinite() || !std::isfinite(screw_noise_m_s)) return RowResult::kSkipped;
-  const double speed = screw_v_b.norm();
-  if (screw_v_b.head<2>().norm() < s_.min_vision_speed_m_s) return RowResult::kSkipped;
-  const Vec3 phi(screw_v_b.x() / speed, screw_v_b.y() / speed, 0.0);
-  const double sigma = std::hypot(s_.vision_sigma_rad, screw_noise_m_s / speed) * vision_inflation_;
-  return update(phi, screw_v_b.z() / speed, sigma, false);
+RowResult PlaneEstimator::addVisionRow(const Vec3& offset_b, double noise_m) {
+  if (!offset_b.allFinite() || !std::isfinite(noise_m)) return RowResult::kSkipped;
+  const double length = offset_b.norm();
+  if (offset_b.head<2>().norm() < s_.min_vision_offset_m) return RowResult::kSkipped;
+  const Vec3 phi(offset_b.x() / length, offset_b.y() / length, 0.0);
+  const double sigma = std::hypot(s_.vision_sigma_rad, noise_m / length) * vision_inflation_;
+  return update(phi, offset_b.z() / length, sigma, false);
 }
 
 BoardPlane PlaneEstimator::plane() const {

@@ -5,17 +5,18 @@
 //   (2.50) contact:  Z_m + F / k_z = p1 X_m + p2 Y_m + p4      (tool point from the kinematics,
 //          measured contact force F; the pen tip is F / k_z above the undeformed tool point;
 //          the thesis writes Z_m - F_z / k_z with F_z along the downward gripper z),
-//   (2.51) vision:   p1 X' + p2 Y' - Z' = 0                   (the unconstrained 3-DOF screw
-//          toward the next dot, [J^3_v]^+ (y_r - y), lies in the board while the pen draws;
-//          the row is divided by the speed, so its residual is the screw's angle out of the
-//          plane).
+//   (2.51) vision:   p1 dX + p2 dY - dZ = 0                   (the unconstrained 3-DOF motion
+//          toward the next dot, d = [J^3_v]^+ (y_r - y), lies in the board while the pen draws;
+//          the row is divided by |d|, so its residual is d's angle out of the plane).
 // Parameters internally are (p1, p2, q), q the height at a centre point in the work area, so
 // the covariance is well conditioned (p4 is the height at the base origin, ~1 m away).
 // Exponential forgetting (a memory time), bounds on the covariance diagonal (no wind-up in
 // directions the data leaves unexcited, e.g. across the first line; a floor keeps it adaptive),
-// gating of outliers by their normalised innovation, and an automatic covariance reset when
-// contact rows stay outliers (the board moved, or a second board). Everything is fixed-size:
-// no allocation.
+// gating of outliers by their normalised innovation, and an automatic covariance reset when the
+// board is not where the estimate says (it moved, or a second board): contact rows stay
+// outliers for reset_after_s, or the running mean of their normalised innovations (an EWMA over
+// drift_time_s) leaves drift_sigma of its own spread, which sees a shift well inside the gate
+// (a 3 mm step is only 2.4 row sigmas at 0.5 N noise). Everything is fixed-size: no allocation.
 #pragma once
 
 #include "force/plane.hpp"
@@ -32,9 +33,11 @@ struct PlaneEstimatorSettings {
   double contact_sigma_m = 2e-4;         // model error of a (2.50) row beyond the force noise
   double vision_sigma_rad = 0.01;        // noise floor of a (2.51) row (the screw's angle)
   double vision_correlation_s = 0.1;     // the vision noise's correlation time (tracked features)
-  double min_vision_speed_m_s = 0.005;   // slower screws give no direction
+  double min_vision_offset_m = 0.005;    // shorter tip-to-dot offsets give no direction
   double gate_sigma = 4.0;               // rows beyond this normalised innovation are outliers
   double reset_after_s = 0.25;           // contact rows all outliers this long: reset (0 = never)
+  double drift_time_s = 0.2;             // memory of the innovation mean (0 = no drift test)
+  double drift_sigma = 5.0;              // its alarm level, in its own standard deviations
   double reset_slope_sigma = 0.05;       // covariance after that reset
   double reset_height_sigma_m = 0.01;
 };
@@ -70,11 +73,12 @@ class PlaneEstimator {
   // the stiffness k_z used and the force noise sigma.
   RowResult addContactRow(const Vec3& tool_b, double force_n, double stiffness_n_per_m,
                           double force_sigma_n);
-  // A (2.51) row from the unconstrained 3-DOF vision screw (m/s, base axes) whose components
-  // have the noise screw_noise_m_s: the row's sigma is hypot(vision_sigma_rad, noise / speed),
-  // times sqrt(2 t_c / h) for noise correlated over t_c (the variance of a mean of correlated
-  // samples), so that rows at every tick do not count as independent.
-  RowResult addVisionRow(const Vec3& screw_v_b, double screw_noise_m_s = 0.0);
+  // A (2.51) row from the unconstrained 3-DOF vision offset d = [J^3_v]^+ (y_r - y) (or any
+  // vector along it, e.g. the screw K_v d; base axes) whose components have the noise noise_m:
+  // the row's sigma is hypot(vision_sigma_rad, noise / |d|), times sqrt(2 t_c / h) for noise
+  // correlated over t_c (the variance of a mean of correlated samples), so that rows at every
+  // tick do not count as independent.
+  RowResult addVisionRow(const Vec3& offset_b, double noise_m = 0.0);
 
   BoardPlane plane() const;
   // Covariance of (p1, p2, q) and of the thesis' (p1, p2, p4).
@@ -89,6 +93,8 @@ class PlaneEstimator {
   long usedRows() const { return used_; }
   long outlierRows() const { return outliers_; }
   long automaticResets() const { return auto_resets_; }
+  // The running mean of the contact rows' normalised innovations (0 when all is well).
+  double drift() const { return drift_; }
   const PlaneEstimatorSettings& settings() const { return s_; }
 
  private:
@@ -100,6 +106,9 @@ class PlaneEstimator {
   double lambda_;
   int reset_ticks_;
   double vision_inflation_;
+  double drift_pole_;
+  double drift_limit_;
+  double drift_ = 0.0;
   Vec3 theta_ = Vec3::Zero();   // p1, p2, q
   Mat3 p_ = Mat3::Identity();
   Vec2 centre_ = Vec2::Zero();

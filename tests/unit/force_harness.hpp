@@ -2,10 +2,11 @@
 // (hal/sim/force_cell.hpp) with an ideal vision model in place of cameras and servo.
 //
 // IdealVision plays the servo module's two outputs for a target dot on the true board: the
-// unconstrained 3-DOF screw K_v (dot - tip) of (2.51), and the constrained (X', Y') of
-// (2.23-2.25), which for a tip and dot on the board is the XY part of the same vector; both
-// saturated at a drawing speed, with the vision's position noise (correlated over
-// correlation_s, as a Kalman-filtered feature is) and an optional calibration tilt.
+// unconstrained 3-DOF offset [J^3_v]^+ (y_r - y) = dot - tip of (2.51), and the constrained
+// (X', Y') = K_v [J^3_v,c]^+ (y_r - y) of (2.23-2.25), which for a tip and dot on the board is
+// K_v times the XY part of the same vector, saturated at a drawing speed; with the vision's
+// position noise (correlated over correlation_s, as a Kalman-filtered feature is) and an
+// optional calibration tilt.
 #pragma once
 
 #include <cmath>
@@ -43,14 +44,12 @@ class IdealVision {
     }
     Vec3 e = target_ - tip_b + noise_;
     e = rotationFromAngleAxis(Vec3(c_.calibration_tilt_rad, 0.0, 0.0)) * e;
-    screw_ = c_.gain_per_s * e;
-    const double speed = screw_.norm();
-    if (speed > c_.max_speed_m_s) screw_ *= c_.max_speed_m_s / speed;
+    offset_ = e;
     Vec2 xy = c_.gain_per_s * e.head<2>();
     if (xy.norm() > c_.max_speed_m_s) xy *= c_.max_speed_m_s / xy.norm();
     xy_dot_ = xy;
   }
-  const Vec3& screw() const { return screw_; }
+  const Vec3& offset() const { return offset_; }
   const Vec2& xyDot() const { return xy_dot_; }
 
  private:
@@ -60,7 +59,7 @@ class IdealVision {
   std::normal_distribution<double> normal_{0.0, 1.0};
   Vec3 target_ = Vec3::Zero();
   Vec3 noise_ = Vec3::Zero();
-  Vec3 screw_ = Vec3::Zero();
+  Vec3 offset_ = Vec3::Zero();
   Vec2 xy_dot_ = Vec2::Zero();
 };
 
@@ -87,12 +86,12 @@ class ForceLoop {
   force::ForceCommand tick(bool vision_on = true) {
     force::ForceInput in;
     in.wrench = cell_.readSensor();
-    if (inject_) inject_(in);
     in.tool_b = cell_.toolPosition();
     vision.observe(cell_.tip());
     in.vision_valid = vision_on;
     in.vision_xy_dot = vision.xyDot();
-    in.vision_screw_v = vision.screw();
+    in.vision_offset_b = vision.offset();
+    if (inject_) inject_(in);
     const force::ForceCommand c = controller.step(in);
     last_ = c;
     if (c.ok()) setpoint_ += h_ * c.velocity_b;
@@ -119,6 +118,9 @@ class ForceLoop {
   // A hook that may alter the sensor sample before the controller sees it (fault injection).
   void setInjector(void (*f)(force::ForceInput&)) { inject_ = f; }
 
+  // Moves the set-point (the robot follows with its lag), e.g. to lift the pen off.
+  void moveSetpoint(const Vec3& p) { setpoint_ = p; }
+  const Vec3& setpoint() const { return setpoint_; }
   double time() const { return t_; }
   sim::ForceCell& cell() { return cell_; }
   const force::ForceCommand& last() const { return last_; }

@@ -297,8 +297,15 @@ TEST(PlaneEstimator, GatesOutliersAndResetsWhenTheBoardMoves) {
   est.beginTick();
   EXPECT_EQ(row(first, 0.9, 30.0), RowResult::kOutlier);
   EXPECT_EQ(est.plane().p4, before.p4);
-  // A second board 4 mm higher: rejected for reset_after_s, then the covariance resets and the
-  // estimate follows.
+  // No reset in a minute of noise on the same board.
+  EXPECT_EQ(est.automaticResets(), 0);
+  for (int j = 0; j < 15000; ++j) {
+    est.beginTick();
+    row(first, 0.8 + 0.2 * (j % 500) / 500.0, noise(0.5));
+  }
+  EXPECT_EQ(est.automaticResets(), 0);
+  // A second board 4 mm higher (3 row sigmas: mostly inside the gate): the innovations' mean
+  // drifts, the covariance resets within reset_after_s and the estimate follows.
   const long resets = est.automaticResets();
   int i = 0;
   for (; i < 5000 && est.automaticResets() == resets; ++i) {
@@ -306,7 +313,7 @@ TEST(PlaneEstimator, GatesOutliersAndResetsWhenTheBoardMoves) {
     row(second, 0.8 + 0.2 * (i % 500) / 500.0, noise(0.5));
   }
   EXPECT_EQ(est.automaticResets(), resets + 1);
-  EXPECT_NEAR(i * 0.004, s.reset_after_s, 0.01);
+  EXPECT_LE(i * 0.004, s.reset_after_s);
   for (int j = 0; j < 3000; ++j) {
     est.beginTick();
     row(second, 0.8 + 0.2 * (j % 500) / 500.0, noise(0.5));
@@ -314,6 +321,22 @@ TEST(PlaneEstimator, GatesOutliersAndResetsWhenTheBoardMoves) {
   const BoardPlane e = est.plane();
   EXPECT_LT(slopeAngleBetween(e, second), 0.1 * kDeg);
   EXPECT_LT(std::abs(e.height(0.9, 0.0) - second.height(0.9, 0.0)), 3e-4);
+}
+
+TEST(PlaneEstimator, AllOutliersForResetAfterAlsoReset) {
+  // Without the drift test, a board 5 cm away (every row beyond the gate) resets after reset_after_s.
+  PlaneEstimatorSettings s;
+  s.drift_time_s = 0.0;
+  PlaneEstimator est(s, 0.004);
+  est.reset(planePrior(BoardPlane{0, 0, 1}, Vec2(0.9, 0.0), 0.001, 0.0005));
+  int i = 0;
+  for (; i < 1000 && est.automaticResets() == 0; ++i) {
+    est.beginTick();
+    est.addContactRow(Vec3(0.9, 0, 1.045), 2.0, 400.0, 0.5);
+  }
+  EXPECT_EQ(est.automaticResets(), 1);
+  EXPECT_EQ(i, static_cast<int>(std::lround(s.reset_after_s / 0.004)));
+  EXPECT_NEAR(est.plane().p4, 1.05, 0.002);  // the row that triggered it was taken
 }
 
 TEST(PlaneEstimator, CovarianceStaysWithinItsBounds) {
