@@ -7,7 +7,8 @@
 //   approach  -> move toward the board along the estimated normal: fast while the board is
 //                surely far (height above the estimated plane beyond guard_m + 3 sigma of the
 //                estimate), then at contact_speed; the constrained vision motion (X', Y') with
-//                its feed-forward continues. Contact is declared by a CUSUM test on the force
+//                its feed-forward continues, and while the pen is surely free every sample
+//                refines the tare. Contact is declared by a CUSUM test on the force
 //                (ContactDetector), robust to 0.5 N noise.
 //   contact   -> the combined law (2.49) with the force law saturated at contact_speed toward
 //                the board, so the command is continuous at the hand-over: no force spike. The

@@ -63,6 +63,7 @@ TEST(GainDesign, WithoutFiltersTheLimitIsAnalytic) {
     const double a = std::exp(-m.period_s / m.robot_lag_s);
     const double analytic = 2 * (1 + a) / ((1 - a) * m.stiffness_n_per_m * m.period_s);
     EXPECT_NEAR(maxStableGain(m), analytic, 1e-9 * analytic) << rate;
+    std::printf("[force] no filters, %g Hz: K_max %.6g m/(N s) by bisection, %.6g analytic\n", rate, maxStableGain(m), analytic);
   }
   // A tick of delay lowers it; so does a low-pass cut further down.
   ForceLoopModel m;
