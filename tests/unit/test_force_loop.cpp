@@ -266,7 +266,7 @@ TEST(ForceLoop, SecondBoardAfterAReset) {
   d.loop.controller.stop();
   d.loop.moveSetpoint(d.loop.setpoint() + Vec3(0, 0, 0.05));
   d.loop.run(1.0);
-  const BoardPlane second{0.035, -0.03, 1.15};
+  const BoardPlane second{0.035, -0.03, 1.12};  // 3 cm lower than board 1 at its first dot
   const Vec3 dots2[3] = {onBoard(second, 1.0, -0.1), onBoard(second, 0.8, -0.1), onBoard(second, 0.8, 0.1)};
   d.loop.cell().contact().setPlane(second);
   d.loop.moveSetpoint(dots2[0] + 0.05 * second.upNormal());
@@ -283,9 +283,9 @@ TEST(ForceLoop, SecondBoardAfterAReset) {
   d.loop.vision.setTarget(dots2[2]);
   d.loop.run(7.0);
   const PlaneErrors e2 = planeErrors(d.loop.controller.plane(), second, dots2[1], dots2[2]);
-  std::printf("[force] second board (%.1f deg, 8.7 cm lower) after a reset: end of its line 1: along %.3f deg, height %.3f mm; "
+  std::printf("[force] second board (%.1f deg, %.1f cm lower) after a reset: end of its line 1: along %.3f deg, height %.3f mm; "
               "end of line 2: slope %.3f deg, height %.3f mm; peak force %.3f N\n",
-              second.tilt() / kDeg, e1.along_deg, e1.height_mm, e2.slope_deg, e2.height_mm,
+              second.tilt() / kDeg, 1e2 * (kThesisBoard.height(dots2[0]) - dots2[0].z()), e1.along_deg, e1.height_mm, e2.slope_deg, e2.height_mm,
               test::maxTrueForce(d.loop.records, t_contact - 1.0));
   EXPECT_LT(e1.along_deg, 0.05);
   EXPECT_LT(e1.height_mm, 1.0);
