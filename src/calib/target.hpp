@@ -1,0 +1,32 @@
+// The planar chessboard target (DESIGN 7.4): cols x rows inner corners, square size s. The
+// target frame t has its origin at the inner corner whose (+x, +y) square is black, x along a
+// row of corners, y along a column, z into the board. Corner j = r * cols + c lies at
+// (c s, r s, 0): the model points M_j of (2.1)-(2.8), in this order everywhere in src/calib.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "math/types.hpp"
+
+namespace vgfc::calib {
+
+struct ChessboardTarget {
+  int cols = 8;  // inner corners along x
+  int rows = 6;  // inner corners along y
+  double square_m = 0.016;
+
+  int corners() const { return cols * rows; }
+};
+
+// The model points M_j (z = 0), j = r * cols + c. Allocates (init time).
+std::vector<Vec3> modelPoints(const ChessboardTarget& target);
+
+// Calibration errors that a user can act on (too few views, unobservable poses, ...): the
+// message says what is missing. Host and init-time code only; never thrown in the loop.
+struct CalibError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace vgfc::calib

@@ -1,0 +1,243 @@
+#include "calib/zhang.hpp"
+
+#include <Eigen/SVD>
+#include <cmath>
+#include <string>
+
+#include "calib/least_squares.hpp"
+#include "calib/parameters.hpp"
+#include "camera/homography.hpp"
+#include "math/pose.hpp"
+#include "math/rotation.hpp"
+
+namespace vgfc::calib {
+
+namespace {
+
+using Vec6d = Eigen::Matrix<double, 6, 1>;
+
+// v_ij of section 2.2: h_i^T B h_j = v_ij^T b, b = (B11, B12, B22, B13, B23, B33).
+Vec6d vij(const Mat3& h, int i, int j) {
+  const Vec3 a = h.col(i), c = h.col(j);
+  Vec6d v;
+  v << a(0) * c(0), a(0) * c(1) + a(1) * c(0), a(1) * c(1), a(2) * c(0) + a(0) * c(2),
+      a(2) * c(1) + a(1) * c(2), a(2) * c(2);
+  return v;
+}
+
+void checkViews(const std::vector<Vec3>& model, const std::vector<ViewCorners>& views) {
+  if (views.size() < 3)
+    throw CalibError("camera calibration needs at least 3 views of the target, got " +
+                     std::to_string(views.size()));
+  for (std::size_t i = 0; i < views.size(); ++i)
+    if (views[i].size() != model.size())
+      throw CalibError("view " + std::to_string(i) + " has " + std::to_string(views[i].size()) +
+                       " corners, the target has " + std::to_string(model.size()));
+}
+
+}  // namespace
+
+Mat3 targetHomography(const std::vector<Vec3>& model, const ViewCorners& corners) {
+  std::vector<Vec2> plane(model.size());
+  for (std::size_t j = 0; j < model.size(); ++j) plane[j] = model[j].head<2>();
+  Mat3 h;
+  const int n = static_cast<int>(model.size());
+  HomographyStatus s = homographyDlt(plane.data(), corners.data(), n, &h);
+  if (s == HomographyStatus::kOk) s = refineHomography(plane.data(), corners.data(), n, &h);
+  if (s != HomographyStatus::kOk) throw CalibError(std::string("target homography: ") + toString(s));
+  return h;
+}
+
+Mat3 intrinsicsFromHomographies(const std::vector<Mat3>& homographies, ClosedForm form, const Vec2* centre) {
+  const int n = static_cast<int>(homographies.size());
+  const int unknowns = form == ClosedForm::kSkew ? 6 : form == ClosedForm::kZeroSkew ? 5 : 3;
+  if (2 * n < unknowns - 1 || n < 2)
+    throw CalibError("the closed form (2.3)-(2.4) needs at least " + std::to_string((unknowns + 1) / 2) +
+                     " views, got " + std::to_string(n));
+  // Condition the system: pixels scaled by 1/s about c (N upper triangular, so N K is again an
+  // intrinsic matrix); for kCentredNoSkew c is the assumed principal point, which N sends to 0.
+  Vec2 c = Vec2::Zero();
+  for (const Mat3& h : homographies) c += h.col(2).hnormalized();
+  c /= n;
+  if (centre != nullptr) c = *centre;
+  else if (form == ClosedForm::kCentredNoSkew) throw CalibError("the centred closed form needs the image size");
+  double s = 1.0;
+  for (const Mat3& h : homographies) s = std::max(s, (h.col(2).hnormalized() - c).norm());
+  s *= 4.0;
+  Mat3 nrm;
+  nrm << 1.0 / s, 0.0, -c.x() / s, 0.0, 1.0 / s, -c.y() / s, 0.0, 0.0, 1.0;
+  // Columns of b = (B11, B12, B22, B13, B23, B33) kept by each form.
+  static constexpr int kSkewCols[6] = {0, 1, 2, 3, 4, 5};
+  static constexpr int kZeroSkewCols[5] = {0, 2, 3, 4, 5};
+  static constexpr int kCentredCols[3] = {0, 2, 5};
+  const int* cols = form == ClosedForm::kSkew ? kSkewCols : form == ClosedForm::kZeroSkew ? kZeroSkewCols : kCentredCols;
+  Eigen::MatrixXd v(2 * n, unknowns);
+  for (int i = 0; i < n; ++i) {
+    Mat3 h = nrm * homographies[i];
+    h /= h.norm();
+    const Vec6d a = vij(h, 0, 1), d = vij(h, 0, 0) - vij(h, 1, 1);  // (2.3), (2.4)
+    for (int q = 0; q < unknowns; ++q) {
+      v(2 * i, q) = a(cols[q]);
+      v(2 * i + 1, q) = d(cols[q]);
+    }
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(v, Eigen::ComputeFullV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  if (sv.size() < unknowns || !(sv(unknowns - 2) > 1e-9 * sv(0)))
+    throw CalibError("the views do not determine K (V b = 0 has no unique solution): the target "
+                     "must be seen in at least 3 clearly different orientations");
+  Vec6d b = Vec6d::Zero();
+  for (int q = 0; q < unknowns; ++q) b(cols[q]) = svd.matrixV()(q, unknowns - 1);
+  if (b(0) < 0) b = -b;  // B = K^-T K^-1 is positive definite
+  const double b11 = b(0), b12 = b(1), b22 = b(2), b13 = b(3), b23 = b(4), b33 = b(5);
+  const double d = b11 * b22 - b12 * b12;
+  const double v0 = (b12 * b13 - b11 * b23) / d;
+  const double lambda = b33 - (b13 * b13 + v0 * (b12 * b13 - b11 * b23)) / b11;
+  if (!(d > 0.0) || !(b11 > 0.0) || !(lambda / b11 > 0.0))
+    throw CalibError("the closed-form intrinsics are not physical (B not positive definite): the "
+                     "views are too similar or the corners too noisy");
+  const double alpha = std::sqrt(lambda / b11);
+  const double beta = std::sqrt(lambda * b11 / d);
+  const double gamma = -b12 * alpha * alpha * beta / lambda;
+  const double u0 = gamma * v0 / beta - b13 * alpha * alpha / lambda;
+  const Mat3 kn = intrinsicMatrix(alpha, beta, gamma, u0, v0);
+  const Mat3 k = nrm.inverse() * kn;
+  if (!k.allFinite()) throw CalibError("the closed-form intrinsics are not finite");
+  return k;
+}
+
+Pose extrinsicsFromHomography(const Mat3& k, const Mat3& h) {
+  const Mat3 kinv = k.inverse();
+  const Vec3 a1 = kinv * h.col(0), a2 = kinv * h.col(1), a3 = kinv * h.col(2);
+  double l = 1.0 / a1.norm();
+  if (a3.z() * l < 0.0) l = -l;  // the target in front of the camera
+  const Vec3 r1 = l * a1, r2 = l * a2;
+  Mat3 r;
+  r << r1, r2, r1.cross(r2);
+  return makePose(projectToRotation(r), l * a3);
+}
+
+CameraCalibration calibrateCameraClosedForm(const std::vector<Vec3>& model, const std::vector<ViewCorners>& views,
+                                            const Vec2* image_centre) {
+  checkViews(model, views);
+  std::vector<Mat3> hs;
+  for (const ViewCorners& v : views) hs.push_back(targetHomography(model, v));
+  CameraCalibration out;
+  bool found = false;
+  std::string why;
+  for (ClosedForm form : {ClosedForm::kSkew, ClosedForm::kZeroSkew, ClosedForm::kCentredNoSkew}) {
+    if (form == ClosedForm::kCentredNoSkew && image_centre == nullptr) break;
+    try {
+      out.camera.K = intrinsicsFromHomographies(hs, form, image_centre);
+      out.closed_form = form;
+      found = true;
+      break;
+    } catch (const CalibError& e) {
+      if (why.empty()) why = e.what();
+    }
+  }
+  if (!found) throw CalibError(why);
+  for (const Mat3& h : hs) out.T_c_t.push_back(extrinsicsFromHomography(out.camera.K, h));
+  out.rms_px = reprojectionRms(out.camera, out.T_c_t, model, views);
+  return out;
+}
+
+double reprojectionRms(const Camera& cam, const std::vector<Pose>& T_c_t, const std::vector<Vec3>& model,
+                       const std::vector<ViewCorners>& views) {
+  double sum = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < views.size(); ++i)
+    for (std::size_t j = 0; j < model.size(); ++j, ++n)
+      sum += (project(cam, T_c_t[i] * model[j]) - views[i][j]).squaredNorm();
+  return n > 0 ? std::sqrt(sum / n) : 0.0;
+}
+
+namespace {
+
+// Parameters: the camera (without gamma when it is held at 0), then (w, t) of each view with
+// R = R0_i Exp(w).
+class CameraProblem : public LeastSquaresProblem {
+ public:
+  CameraProblem(const std::vector<Vec3>& model, const std::vector<ViewCorners>& views,
+                const std::vector<Pose>& t0, bool distortion, bool zero_skew)
+      : model_(model), views_(views), t0_(t0), distortion_(distortion), zero_skew_(zero_skew),
+        nc_(cameraParameterCount(distortion) - (zero_skew ? 1 : 0)) {}
+
+  // The camera's full parameter list (parameters.hpp) <-> the optimised ones.
+  Camera camera(const Eigen::VectorXd& x) const {
+    double p[7] = {};
+    for (int q = 0, o = 0; q < cameraParameterCount(distortion_); ++q)
+      p[q] = (zero_skew_ && q == 2) ? 0.0 : x(o++);
+    return cameraFromParameters(p, distortion_);
+  }
+  void setCamera(const Camera& cam, Eigen::VectorXd* x) const {
+    double p[7];
+    cameraToParameters(cam, distortion_, p);
+    for (int q = 0, o = 0; q < cameraParameterCount(distortion_); ++q)
+      if (!(zero_skew_ && q == 2)) (*x)(o++) = p[q];
+  }
+  Eigen::Matrix<double, 2, Eigen::Dynamic> cameraJacobian(const Camera& cam, const Vec3& xc) const {
+    const Eigen::Matrix<double, 2, 7> full = intrinsicJacobian(cam, xc);
+    Eigen::Matrix<double, 2, Eigen::Dynamic> j(2, nc_);
+    for (int q = 0, o = 0; q < cameraParameterCount(distortion_); ++q)
+      if (!(zero_skew_ && q == 2)) j.col(o++) = full.col(q);
+    return j;
+  }
+  int parameters() const override { return nc_ + 6 * static_cast<int>(views_.size()); }
+  int residuals() const override { return 2 * static_cast<int>(views_.size() * model_.size()); }
+
+  Pose viewPose(const Eigen::VectorXd& x, int i) const {
+    const Vec3 w = x.segment<3>(nc_ + 6 * i), t = x.segment<3>(nc_ + 6 * i + 3);
+    return makePose(t0_[i].linear() * rotationFromAngleAxis(w), t);
+  }
+
+  void evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* f, Eigen::MatrixXd* jac) const override {
+    const Camera cam = camera(x);
+    if (jac) jac->setZero(residuals(), parameters());
+    int row = 0;
+    for (std::size_t i = 0; i < views_.size(); ++i) {
+      const int pi = nc_ + 6 * static_cast<int>(i);
+      const Pose p = viewPose(x, static_cast<int>(i));
+      const Mat3 jr = rightJacobianSO3(x.segment<3>(pi));
+      for (std::size_t j = 0; j < model_.size(); ++j, row += 2) {
+        const Vec3 xc = p * model_[j];
+        f->segment<2>(row) = project(cam, xc) - views_[i][j];
+        if (!jac) continue;
+        const Mat23 pj = projectionJacobian(cam, xc);
+        jac->block(row, 0, 2, nc_) = cameraJacobian(cam, xc);
+        jac->block<2, 3>(row, pi) = -pj * p.linear() * skew(model_[j]) * jr;
+        jac->block<2, 3>(row, pi + 3) = pj;
+      }
+    }
+  }
+
+ private:
+  const std::vector<Vec3>& model_;
+  const std::vector<ViewCorners>& views_;
+  const std::vector<Pose>& t0_;
+  bool distortion_;
+  bool zero_skew_;
+  int nc_;
+};
+
+}  // namespace
+
+CameraCalibration refineCamera(const std::vector<Vec3>& model, const std::vector<ViewCorners>& views,
+                               const CameraCalibration& initial, const RefineOptions& options) {
+  checkViews(model, views);
+  const CameraProblem problem(model, views, initial.T_c_t, options.distortion, options.zero_skew);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(problem.parameters());
+  const int nc = problem.parameters() - 6 * static_cast<int>(views.size());
+  problem.setCamera(initial.camera, &x);
+  for (std::size_t i = 0; i < views.size(); ++i) x.segment<3>(nc + 6 * i + 3) = initial.T_c_t[i].translation();
+  LeastSquaresOptions lso;
+  lso.max_iterations = options.max_iterations;
+  solveLeastSquares(problem, &x, lso);
+  CameraCalibration out;
+  out.camera = problem.camera(x);
+  for (std::size_t i = 0; i < views.size(); ++i) out.T_c_t.push_back(problem.viewPose(x, static_cast<int>(i)));
+  out.rms_px = reprojectionRms(out.camera, out.T_c_t, model, views);
+  return out;
+}
+
+}  // namespace vgfc::calib

@@ -1,0 +1,216 @@
+// src/calib: the three steps of the calibration (thesis 2.2) against exact data, finite
+// differences, degenerate pose sets, robust loss and distortion. The statistical claims (the
+// Cramer-Rao bound, OpenCV as an oracle) are in test_calib_oracle.cpp.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "calib/hand_target.hpp"
+#include "calib/least_squares.hpp"
+#include "calib/parameters.hpp"
+#include "calib/system.hpp"
+#include "calib/thesis_rig.hpp"
+#include "calib/zhang.hpp"
+#include "math/pose.hpp"
+#include "math/rotation.hpp"
+#include "support/random.hpp"
+
+namespace vgfc::calib {
+namespace {
+
+SystemObservations thesisData(double sigma_px, unsigned seed) {
+  std::mt19937 rng(seed);
+  return virtualObservations(thesisRig(), thesisStudyPoses(), thesisTarget(), sigma_px, rng);
+}
+
+double rotErrDeg(const Pose& a, const Pose& b) { return rotationAngle(a.linear().transpose() * b.linear()) * 180 / M_PI; }
+double transErrM(const Pose& a, const Pose& b) { return (a.translation() - b.translation()).norm(); }
+
+TEST(CalibParameters, RightJacobianMatchesFiniteDifferences) {
+  test::Rng rng(1);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Vec3 w = rng.unitVector() * rng.uniform(0.0, 2.5);
+    const Vec3 p = rng.box(1.0);
+    const Mat3 jr = rightJacobianSO3(w);
+    const double h = 1e-6;
+    for (int c = 0; c < 3; ++c) {
+      const Vec3 dw = Vec3::Unit(c) * h;
+      const Vec3 fd = (rotationFromAngleAxis(w + dw) * p - rotationFromAngleAxis(w - dw) * p) / (2 * h);
+      const Vec3 an = -rotationFromAngleAxis(w) * skew(p) * jr.col(c);
+      EXPECT_LT((fd - an).norm(), 1e-8);
+    }
+  }
+}
+
+TEST(CalibThesisRig, StudyPosesKeepTheTargetInBothImagesAt15To2m) {
+  const SystemParameters rig = thesisRig();
+  const auto model = modelPoints(thesisTarget());
+  for (const Pose& p : thesisStudyPoses())
+    for (int k = 0; k < 2; ++k) {
+      const Pose T_c_b = k == 0 ? rig.T_c1_b : Pose(rig.T_c1_c2.inverse() * rig.T_c1_b);
+      const Pose T_c_t = T_c_b * p * rig.T_t_g.inverse();
+      const double d = (T_c_t * Vec3(0.056, 0.04, 0)).norm();
+      EXPECT_GT(d, 1.45);
+      EXPECT_LT(d, 2.05);
+      EXPECT_GT(T_c_t.linear().col(2).dot(T_c_t.translation().normalized()), 0.5);  // printed side faces it
+      for (const Vec3& m : model) {
+        const Vec2 uv = predictCorner(rig, p, k, m);
+        EXPECT_TRUE(uv.x() > 5 && uv.y() > 5 && uv.x() < 315 && uv.y() < 235) << uv.transpose();
+      }
+    }
+}
+
+TEST(CalibZhang, ClosedFormIsExactOnNoiseFreeViews) {
+  const SystemObservations obs = thesisData(0.0, 1);
+  const SystemParameters rig = thesisRig();
+  for (int k = 0; k < 2; ++k) {
+    const CameraCalibration c = calibrateCameraClosedForm(obs.model, obs.corners[k]);
+    EXPECT_LT((c.camera.K - rig.cam[k].K).norm(), 1e-5 * rig.cam[k].K.norm()) << c.camera.K;
+    EXPECT_LT(c.rms_px, 1e-6);
+    const Pose T_c_b = k == 0 ? rig.T_c1_b : Pose(rig.T_c1_c2.inverse() * rig.T_c1_b);
+    for (std::size_t i = 0; i < obs.T_b_g.size(); ++i) {
+      const Pose truth = T_c_b * obs.T_b_g[i] * rig.T_t_g.inverse();
+      EXPECT_LT(transErrM(c.T_c_t[i], truth), 1e-7);
+      EXPECT_LT(rotErrDeg(c.T_c_t[i], truth), 1e-6);
+    }
+  }
+}
+
+TEST(CalibZhang, RefinementLowersTheErrorOfTheClosedForm) {
+  const SystemObservations obs = thesisData(0.3, 2);
+  const CameraCalibration c0 = calibrateCameraClosedForm(obs.model, obs.corners[0]);
+  const CameraCalibration c1 = refineCamera(obs.model, obs.corners[0], c0);
+  EXPECT_LT(c1.rms_px, c0.rms_px);
+  // The RMS of the 2-D corner error: sigma sqrt(2) sqrt(1 - parameters / residuals).
+  EXPECT_NEAR(c1.rms_px, 0.3 * std::sqrt(2.0) * std::sqrt(1.0 - 53.0 / 768.0), 0.03);
+}
+
+TEST(CalibZhang, TooFewOrIdenticalViewsAreErrors) {
+  const SystemObservations obs = thesisData(0.0, 3);
+  std::vector<ViewCorners> two(obs.corners[0].begin(), obs.corners[0].begin() + 2);
+  try {
+    calibrateCameraClosedForm(obs.model, two);
+    FAIL();
+  } catch (const CalibError& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 3 views"), std::string::npos) << e.what();
+  }
+  std::vector<ViewCorners> same(3, obs.corners[0][0]);
+  EXPECT_THROW(calibrateCameraClosedForm(obs.model, same), CalibError);
+}
+
+TEST(CalibHandTarget, TsaiLenzIsExactOnNoiseFreePoses) {
+  test::Rng rng(4);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Pose X = rng.pose(0.4), T_c_b = rng.pose(2.0);
+    std::vector<Pose> cam, robot;
+    for (int i = 0; i < 5; ++i) {
+      const Pose T_b_g = rng.pose(1.0);
+      robot.push_back(T_b_g);
+      cam.push_back(T_c_b * T_b_g * X.inverse());  // T_c_t = T_c_b T_b_g T_g_t
+    }
+    const HandTarget ht = handTargetCalibration(cam, robot);
+    EXPECT_LT(transErrM(ht.T_t_g, X), 1e-9);
+    EXPECT_LT(rotErrDeg(ht.T_t_g, X), 1e-7);
+    EXPECT_LT(transErrM(ht.T_c_b, T_c_b), 1e-9);
+    EXPECT_EQ(ht.pairs_used, 10);
+  }
+}
+
+std::string handTargetError(const std::vector<Pose>& cam, const std::vector<Pose>& robot) {
+  try {
+    handTargetCalibration(cam, robot);
+  } catch (const CalibError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(CalibHandTarget, UnobservablePoseSetsSayWhatIsMissing) {
+  test::Rng rng(5);
+  const Pose X = rng.pose(0.4), T_c_b = rng.pose(2.0);
+  auto views = [&](const std::vector<Pose>& robot) {
+    std::vector<Pose> cam;
+    for (const Pose& p : robot) cam.push_back(T_c_b * p * X.inverse());
+    return cam;
+  };
+  std::vector<Pose> two{rng.pose(1.0), rng.pose(1.0)};
+  EXPECT_NE(handTargetError(views(two), two).find("at least 3 robot poses"), std::string::npos);
+  // Rotations about one axis only (any translations): parallel axes.
+  const Vec3 axis = rng.unitVector();
+  std::vector<Pose> parallel;
+  for (int i = 0; i < 6; ++i) parallel.push_back(makePose(rotationFromAngleAxis(axis * 0.3 * i), rng.box(0.5)));
+  EXPECT_NE(handTargetError(views(parallel), parallel).find("parallel"), std::string::npos);
+  // Pure translations: no rotation at all.
+  std::vector<Pose> shifted;
+  const Mat3 r = rng.rotation();
+  for (int i = 0; i < 6; ++i) shifted.push_back(makePose(r, rng.box(0.5)));
+  EXPECT_NE(handTargetError(views(shifted), shifted).find("too small"), std::string::npos);
+}
+
+TEST(CalibSystem, RecoversTheThesisRigFromNoiseFreeData) {
+  const SystemObservations obs = thesisData(0.0, 6);
+  const SystemParameters rig = thesisRig();
+  const CalibrationRun run = calibrateSystem(obs);
+  const Eigen::VectorXd e = systemParameterError(run.final.params, rig, false);
+  EXPECT_LT(e.cwiseAbs().maxCoeff(), 1e-6) << e.transpose();
+  EXPECT_LT(run.final.rms_px, 1e-7);
+  EXPECT_TRUE(run.final.converged);
+  EXPECT_EQ(run.final.corners, 2 * 8 * 48);
+}
+
+TEST(CalibSystem, JacobianMatchesFiniteDifferences) {
+  for (bool distortion : {false, true}) {
+    SystemParameters p = thesisRig();
+    if (distortion) {
+      p.cam[0].k1 = -0.2, p.cam[0].k2 = 0.1, p.cam[1].k1 = 0.15, p.cam[1].k2 = -0.05;
+    }
+    SystemObservations obs = thesisData(0.5, 7);
+    obs.corners[1][3].clear();  // a view camera 2 missed
+    const Eigen::MatrixXd j = systemJacobian(obs, p, distortion);
+    const int np = static_cast<int>(j.cols());
+    ASSERT_EQ(np, static_cast<int>(systemParameterNames(distortion).size()));
+    ASSERT_EQ(j.rows(), 2 * 15 * 48);
+    // Perturb each parameter in the same parameterisation (R Exp(w), t) and difference the
+    // predicted corners.
+    auto predict = [&](const SystemParameters& q) {
+      Eigen::VectorXd f(j.rows());
+      int row = 0;
+      for (std::size_t i = 0; i < obs.T_b_g.size(); ++i)
+        for (int k = 0; k < 2; ++k) {
+          if (obs.corners[k][i].empty()) continue;
+          for (const Vec3& m : obs.model) {
+            f.segment<2>(row) = predictCorner(q, obs.T_b_g[i], k, m);
+            row += 2;
+          }
+        }
+      return f;
+    };
+    const int nc = cameraParameterCount(distortion);
+    for (int c = 0; c < np; ++c) {
+      const double h = c < 2 * nc ? 1e-4 : 1e-7;
+      SystemParameters plus = p, minus = p;
+      auto bump = [&](SystemParameters* q, double s) {
+        if (c < 2 * nc) {
+          double v[7];
+          cameraToParameters(q->cam[c / nc], distortion, v);
+          v[c % nc] += s;
+          q->cam[c / nc] = cameraFromParameters(v, distortion);
+          return;
+        }
+        const int which = (c - 2 * nc) / 6, comp = (c - 2 * nc) % 6;
+        Pose* pose = which == 0 ? &q->T_c1_b : which == 1 ? &q->T_c1_c2 : &q->T_t_g;
+        if (comp < 3)
+          *pose = makePose(pose->linear() * rotationFromAngleAxis(Vec3::Unit(comp) * s), pose->translation());
+        else
+          pose->translation()(comp - 3) += s;
+      };
+      bump(&plus, h);
+      bump(&minus, -h);
+      const Eigen::VectorXd fd = (predict(plus) - predict(minus)) / (2 * h);
+      EXPECT_LT((fd - j.col(c)).norm(), 1e-5 * (1.0 + j.col(c).norm())) << systemParameterNames(distortion)[c];
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vgfc::calib
