@@ -1,6 +1,8 @@
 #include "calib/system.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "calib/hand_target.hpp"
 #include "calib/least_squares.hpp"
@@ -162,86 +164,160 @@ void checkObservations(const SystemObservations& obs) {
   }
 }
 
-// Step 1 for one camera: each closed form that gives a physical K starts an ML refinement, and
-// the plausible result with the lowest RMS wins. On the small, distant target of section 3.1
-// the closed form with skew is poorly determined at high noise, and a refinement started from
-// a bad K can run off to the weak-perspective limit (focal length and distance to 0).
-CameraCalibration calibrateOneCamera(const SystemObservations& obs, const std::vector<ViewCorners>& views,
-                                     const SystemOptions& options) {
+// The last resort when no closed form is physical (very noisy corners): K = [f 0 c; 0 f c]
+// with the principal point at the image centre and f the best of a logarithmic grid by the
+// reprojection error of the extrinsics (2.2) it gives. Always physical.
+Mat3 focalSearch(const std::vector<Vec3>& model, const std::vector<ViewCorners>& views, const std::vector<Mat3>& hs,
+                 const Vec2& centre) {
+  Mat3 best = Mat3::Identity();
+  double best_rms = std::numeric_limits<double>::infinity();
+  const double f_min = 0.5 * centre.norm(), f_max = 100.0 * centre.norm();
+  for (int i = 0; i <= 60; ++i) {
+    const double f = f_min * std::pow(f_max / f_min, i / 60.0);
+    const Mat3 k = intrinsicMatrix(f, f, 0.0, centre.x(), centre.y());
+    Camera cam;
+    cam.K = k;
+    std::vector<Pose> poses;
+    for (const Mat3& h : hs) poses.push_back(extrinsicsFromHomography(k, h));
+    const double rms = reprojectionRms(cam, poses, model, views);
+    if (rms < best_rms) best_rms = rms, best = k;
+  }
+  return best;
+}
+
+// Step 1 for one camera. Each closed form that gives a physical K is a candidate start (the
+// last, the focal search, always is); calibrateSystem refines them in order until step 3 fits.
+// On the small, distant target of section 3.1 the closed form with skew is poorly determined
+// at high noise, and a refinement from a bad K can run off to the weak-perspective limit
+// (focal length and distance to 0): such results are implausible and skipped.
+std::vector<CameraCalibration> closedFormCandidates(const SystemObservations& obs, const std::vector<ViewCorners>& views) {
   const bool sized = obs.width > 0 && obs.height > 0;
   const Vec2 centre(0.5 * (obs.width - 1), 0.5 * (obs.height - 1));
-  const double min_focal_px = sized ? 0.25 * std::max(obs.width, obs.height) : 1.0;
-  RefineOptions ro;
-  ro.distortion = options.distortion;
-  ro.max_iterations = options.max_iterations;
-  CameraCalibration best;
-  bool found = false;
+  std::vector<CameraCalibration> out;
   std::string why;
-  for (ClosedForm form : {ClosedForm::kSkew, ClosedForm::kZeroSkew, ClosedForm::kCentredNoSkew}) {
-    if (form == ClosedForm::kCentredNoSkew && !sized) break;
+  std::vector<Mat3> hs;
+  for (const ViewCorners& v : views) hs.push_back(targetHomography(obs.model, v));
+  for (ClosedForm form : {ClosedForm::kSkew, ClosedForm::kZeroSkew, ClosedForm::kCentredNoSkew, ClosedForm::kFocalSearch}) {
+    if ((form == ClosedForm::kCentredNoSkew || form == ClosedForm::kFocalSearch) && !sized) break;
     try {
-      std::vector<Mat3> hs;
-      for (const ViewCorners& v : views) hs.push_back(targetHomography(obs.model, v));
       CameraCalibration c;
-      c.camera.K = intrinsicsFromHomographies(hs, form, sized ? &centre : nullptr);
+      c.camera.K = form == ClosedForm::kFocalSearch ? focalSearch(obs.model, views, hs, centre)
+                                                    : intrinsicsFromHomographies(hs, form, sized ? &centre : nullptr);
       c.closed_form = form;
       for (const Mat3& h : hs) c.T_c_t.push_back(extrinsicsFromHomography(c.camera.K, h));
-      c = refineCamera(obs.model, views, c, ro);
-      c.closed_form = form;
-      const Mat3& K = c.camera.K;
-      const bool plausible = K.allFinite() && K(0, 0) > min_focal_px && K(1, 1) > min_focal_px &&
-                             K(0, 0) < 2.0 * K(1, 1) && K(1, 1) < 2.0 * K(0, 0) && std::abs(K(0, 1)) < 0.5 * K(0, 0);
-      if (!plausible) {
-        if (why.empty()) why = "the refined intrinsics are implausible (focal length collapsed)";
-        continue;
-      }
-      if (!found || c.rms_px < best.rms_px) best = c;
-      found = true;
+      c.rms_px = reprojectionRms(c.camera, c.T_c_t, obs.model, views);
+      out.push_back(c);
     } catch (const CalibError& e) {
       if (why.empty()) why = e.what();
     }
   }
-  if (!found) throw CalibError(why);
-  return best;
+  if (out.empty()) throw CalibError(why);
+  return out;
+}
+
+// The ML refinement of a candidate; false if the result is implausible (focal lengths
+// collapsed, aspect beyond 2, skew beyond alpha / 2).
+bool refineCandidate(const SystemObservations& obs, const std::vector<ViewCorners>& views, const SystemOptions& options,
+                     CameraCalibration* c) {
+  RefineOptions ro;
+  ro.distortion = options.distortion;
+  ro.max_iterations = options.max_iterations;
+  const ClosedForm form = c->closed_form;
+  *c = refineCamera(obs.model, views, *c, ro);
+  c->closed_form = form;
+  const double min_focal_px = obs.width > 0 ? 0.25 * std::max(obs.width, obs.height) : 1.0;
+  const Mat3& K = c->camera.K;
+  return K.allFinite() && K(0, 0) > min_focal_px && K(1, 1) > min_focal_px && K(0, 0) < 2.0 * K(1, 1) &&
+         K(1, 1) < 2.0 * K(0, 0) && std::abs(K(0, 1)) < 0.5 * K(0, 0);
+}
+
+}  // namespace
+
+namespace {
+
+std::vector<int> seenViews(const SystemObservations& obs, int k) {
+  std::vector<int> seen;
+  for (std::size_t i = 0; i < obs.T_b_g.size(); ++i)
+    if (!obs.corners[k][i].empty()) seen.push_back(static_cast<int>(i));
+  return seen;
+}
+
+// Step 2 from the step-1 results of both cameras.
+void handTargetStep(const SystemObservations& obs, InitialEstimate* out) {
+  std::array<std::vector<int>, 2> seen{seenViews(obs, 0), seenViews(obs, 1)};
+  for (int k = 0; k < 2; ++k) {
+    std::vector<Pose> robot;
+    for (int i : seen[k]) robot.push_back(obs.T_b_g[i]);
+    try {
+      out->T_t_g_per_camera[k] = handTargetCalibration(out->step1[k].T_c_t, robot).T_t_g;
+    } catch (const CalibError& e) {
+      throw CalibError("camera " + std::to_string(k + 1) + ": " + e.what());
+    }
+    out->params.cam[k] = out->step1[k].camera;
+  }
+  out->params.T_t_g = meanPose({out->T_t_g_per_camera[0], out->T_t_g_per_camera[1]});
+  std::array<Pose, 2> T_c_b;
+  for (int k = 0; k < 2; ++k) {
+    std::vector<Pose> cb;
+    for (std::size_t v = 0; v < seen[k].size(); ++v)
+      cb.push_back(out->step1[k].T_c_t[v] * out->params.T_t_g * obs.T_b_g[seen[k][v]].inverse());
+    T_c_b[k] = meanPose(cb);
+  }
+  out->params.T_c1_b = T_c_b[0];
+  out->params.T_c1_c2 = T_c_b[0] * T_c_b[1].inverse();
+}
+
+// Step 1's candidates for both cameras, unrefined, and the views each camera saw.
+struct Step1 {
+  std::array<std::vector<CameraCalibration>, 2> candidates;
+  std::array<std::vector<ViewCorners>, 2> views;
+  std::array<std::size_t, 2> next{0, 0};  // the next candidate to refine
+};
+
+Step1 step1Candidates(const SystemObservations& obs) {
+  checkObservations(obs);
+  Step1 s;
+  for (int k = 0; k < 2; ++k) {
+    for (int i : seenViews(obs, k)) s.views[k].push_back(obs.corners[k][i]);
+    if (s.views[k].size() < 3)
+      throw CalibError("camera " + std::to_string(k + 1) + " sees the target in " + std::to_string(s.views[k].size()) +
+                       " poses, need at least 3");
+    try {
+      s.candidates[k] = closedFormCandidates(obs, s.views[k]);
+    } catch (const CalibError& e) {
+      throw CalibError("camera " + std::to_string(k + 1) + ": " + e.what());
+    }
+  }
+  return s;
+}
+
+// The next plausible refined candidate of camera k, or false when none is left. The unrefined
+// focal search stands in when nothing else is plausible.
+bool nextRefined(const SystemObservations& obs, const SystemOptions& options, Step1* s, int k, CameraCalibration* out) {
+  auto& cands = s->candidates[k];
+  while (s->next[k] < cands.size()) {
+    CameraCalibration c = cands[s->next[k]++];
+    if (refineCandidate(obs, s->views[k], options, &c)) {
+      *out = c;
+      return true;
+    }
+    if (s->next[k] == cands.size() && c.closed_form == ClosedForm::kFocalSearch) {
+      *out = cands.back();
+      return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace
 
 InitialEstimate initialiseSystem(const SystemObservations& obs, const SystemOptions& options) {
-  checkObservations(obs);
+  Step1 s = step1Candidates(obs);
   InitialEstimate out;
-  std::array<Pose, 2> T_c_b;
-  std::array<std::vector<int>, 2> seen;
-  for (int k = 0; k < 2; ++k) {
-    std::vector<ViewCorners> views;
-    std::vector<Pose> robot;
-    for (std::size_t i = 0; i < obs.T_b_g.size(); ++i)
-      if (!obs.corners[k][i].empty()) {
-        views.push_back(obs.corners[k][i]);
-        robot.push_back(obs.T_b_g[i]);
-        seen[k].push_back(static_cast<int>(i));
-      }
-    if (views.size() < 3)
-      throw CalibError("camera " + std::to_string(k + 1) + " sees the target in " + std::to_string(views.size()) +
-                       " poses, need at least 3");
-    try {
-      out.step1[k] = calibrateOneCamera(obs, views, options);
-      const HandTarget ht = handTargetCalibration(out.step1[k].T_c_t, robot);
-      out.T_t_g_per_camera[k] = ht.T_t_g;
-    } catch (const CalibError& e) {
-      throw CalibError("camera " + std::to_string(k + 1) + ": " + e.what());
-    }
-    out.params.cam[k] = out.step1[k].camera;
-  }
-  out.params.T_t_g = meanPose({out.T_t_g_per_camera[0], out.T_t_g_per_camera[1]});
-  for (int k = 0; k < 2; ++k) {
-    std::vector<Pose> cb;
-    for (std::size_t v = 0; v < seen[k].size(); ++v)
-      cb.push_back(out.step1[k].T_c_t[v] * out.params.T_t_g * obs.T_b_g[seen[k][v]].inverse());
-    T_c_b[k] = meanPose(cb);
-  }
-  out.params.T_c1_b = T_c_b[0];
-  out.params.T_c1_c2 = T_c_b[0] * T_c_b[1].inverse();
+  for (int k = 0; k < 2; ++k)
+    if (!nextRefined(obs, options, &s, k, &out.step1[k]))
+      throw CalibError("camera " + std::to_string(k + 1) + ": no plausible intrinsics (the corners are too noisy)");
+  handTargetStep(obs, &out);
   return out;
 }
 
@@ -304,10 +380,47 @@ SystemCalibration optimiseSystem(const SystemObservations& obs, const SystemPara
 }
 
 CalibrationRun calibrateSystem(const SystemObservations& obs, const SystemOptions& options) {
-  CalibrationRun run;
-  run.initial = initialiseSystem(obs, options);
-  run.final = optimiseSystem(obs, run.initial.params, options);
-  return run;
+  // Step 3 should fit about as well as the per-camera fits, which have more freedom. If it does
+  // not (at high noise a poor step 1 can send step 2 and then step 3 to another minimum), it is
+  // restarted from the other step-1 candidates, and the lowest cost wins.
+  Step1 s = step1Candidates(obs);
+  std::array<std::vector<CameraCalibration>, 2> refined;
+  for (int k = 0; k < 2; ++k) {
+    CameraCalibration c;
+    if (!nextRefined(obs, options, &s, k, &c))
+      throw CalibError("camera " + std::to_string(k + 1) + ": no plausible intrinsics (the corners are too noisy)");
+    refined[k].push_back(c);
+  }
+  const double step1_rms = std::max(refined[0][0].rms_px, refined[1][0].rms_px);
+  CalibrationRun best;
+  bool have = false;
+  auto attempt = [&](const CameraCalibration& c1, const CameraCalibration& c2) {
+    CalibrationRun run;
+    run.initial.step1 = {c1, c2};
+    try {
+      handTargetStep(obs, &run.initial);
+    } catch (const CalibError&) {
+      if (!have) throw;  // the first candidates' error says what is missing
+      return false;
+    }
+    run.final = optimiseSystem(obs, run.initial.params, options);
+    if (!have || run.final.rms_px < best.final.rms_px) best = run;
+    have = true;
+    return best.final.rms_px < 1.2 * step1_rms;
+  };
+  if (attempt(refined[0][0], refined[1][0])) return best;
+  for (;;) {
+    bool more = false;
+    for (int k = 0; k < 2; ++k) {
+      CameraCalibration c;
+      if (!nextRefined(obs, options, &s, k, &c)) continue;
+      more = true;
+      refined[k].push_back(c);
+      for (const CameraCalibration& other : refined[1 - k])
+        if (k == 0 ? attempt(c, other) : attempt(other, c)) return best;
+    }
+    if (!more) return best;
+  }
 }
 
 Eigen::MatrixXd systemJacobian(const SystemObservations& obs, const SystemParameters& p, bool distortion) {

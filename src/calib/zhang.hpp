@@ -25,7 +25,8 @@ using ViewCorners = std::vector<Vec2>;
 enum class ClosedForm {
   kSkew,          // (2.3)-(2.4) as printed: all of b, n >= 3 views
   kZeroSkew,      // B12 = 0 (gamma = 0), n >= 3 views
-  kCentredNoSkew  // gamma = 0 and the principal point at `centre` (OpenCV's initialisation)
+  kCentredNoSkew, // gamma = 0 and the principal point at `centre` (OpenCV's initialisation)
+  kFocalSearch    // not a closed form: alpha = beta searched, principal point at the centre (system.cpp)
 };
 
 struct CameraCalibration {
