@@ -1,0 +1,28 @@
+// vgfc-calibrate DATASET -o calib.json (DESIGN 7.4): reads the dataset (io/dataset.hpp), finds
+// the chessboard in every image (chessboard.hpp), runs steps 1-3 (system.hpp) and writes
+// calib.json atomically (io/calib_file.hpp). Progress goes to `log` (stderr); images without a
+// target are skipped and named. Exit 0 on success; 2 for a bad command line or bad input (a
+// missing or corrupt file, a malformed poses.csv or target.json: the message names the file
+// and line), too few usable poses or poses that leave the rig unobservable; nothing is
+// written then. Host code (OpenCV).
+#pragma once
+
+#include <ostream>
+#include <vector>
+
+#include "calib/chessboard.hpp"
+#include "calib/system.hpp"
+#include "calib/target.hpp"
+
+namespace vgfc::calib {
+
+int runCalibrateCommand(int argc, const char* const* argv, std::ostream& log);
+
+// For a 180-deg symmetric board (chessboard.hpp): turns the corner order of views by a half
+// turn where needed so that every view of both cameras uses the same physical origin, judged
+// by the robot motion (the rotation angle between two views seen by a camera equals the
+// robot's, 2.5-2.7) and, between the cameras, by agreement of their T_t_g. Needs >= 3 views per
+// camera; leaves `obs` unchanged otherwise.
+void resolveHalfTurns(SystemObservations* obs, const ChessboardTarget& target);
+
+}  // namespace vgfc::calib

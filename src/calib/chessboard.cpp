@@ -1,0 +1,80 @@
+#include "calib/chessboard.hpp"
+
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace vgfc::calib {
+
+namespace {
+
+// Mean intensity of the image inside the quadrilateral of four corner points (by sampling a
+// 5x5 grid of points in its interior).
+double quadIntensity(const GrayView& img, const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  double sum = 0.0;
+  int n = 0;
+  for (int i = 1; i <= 5; ++i)
+    for (int j = 1; j <= 5; ++j) {
+      const double s = i / 6.0, t = j / 6.0;  // bilinear in the quad a-b-c-d (a, b along x; d below a)
+      const Vec2 p = (1 - s) * (1 - t) * a + s * (1 - t) * b + s * t * c + (1 - s) * t * d;
+      const int x = static_cast<int>(std::floor(p.x())), y = static_cast<int>(std::floor(p.y()));
+      if (!img.contains(x, y)) continue;
+      sum += img.at(x, y);
+      ++n;
+    }
+  return n > 0 ? sum / n : 0.0;
+}
+
+}  // namespace
+
+ViewCorners halfTurn(const ViewCorners& corners, const ChessboardTarget& target) {
+  (void)target;
+  return ViewCorners(corners.rbegin(), corners.rend());
+}
+
+Chessboard detectChessboard(const GrayView& image, const ChessboardTarget& target, const ChessboardOptions& options) {
+  Chessboard out;
+  const cv::Mat img(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.data), image.stride);
+  const cv::Size pattern(target.cols, target.rows);
+  std::vector<cv::Point2f> pts;
+  bool ok = false;
+  if (options.detector == CornerDetector::kSectorBased) {
+    ok = cv::findChessboardCornersSB(img, pattern, pts, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
+  } else {
+    ok = cv::findChessboardCorners(img, pattern, pts, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    if (ok)
+      cv::cornerSubPix(img, pts, cv::Size(5, 5), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
+  }
+  if (!ok || static_cast<int>(pts.size()) != target.corners()) return out;
+  ViewCorners c(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) c[i] = Vec2(pts[i].x + options.pixel_offset, pts[i].y + options.pixel_offset);
+  const int cols = target.cols, rows = target.rows;
+  auto at = [&](const ViewCorners& v, int col, int row) { return v[row * cols + col]; };
+  // Handedness: x to y must turn clockwise in the image (z into the board, away from the
+  // camera). A mirrored order is fixed by reversing each row.
+  const Vec2 dx = at(c, cols - 1, 0) - at(c, 0, 0), dy = at(c, 0, rows - 1) - at(c, 0, 0);
+  if (dx.x() * dy.y() - dx.y() * dy.x() < 0) {
+    ViewCorners m(c.size());
+    for (int r = 0; r < rows; ++r)
+      for (int k = 0; k < cols; ++k) m[r * cols + k] = c[r * cols + (cols - 1 - k)];
+    c = m;
+  }
+  // The (+x, +y) square of the origin must be black: compare it with its neighbour along x.
+  const double first = quadIntensity(image, at(c, 0, 0), at(c, 1, 0), at(c, 1, 1), at(c, 0, 1));
+  const double next = quadIntensity(image, at(c, 1, 0), at(c, 2, 0), at(c, 2, 1), at(c, 1, 1));
+  out.ambiguous = (cols + rows) % 2 == 0;
+  if (first > next) {
+    if (out.ambiguous) {
+      // Neither diagonal origin has a black (+x, +y) square: no consistent order exists
+      // for this board; keep OpenCV's.
+    } else {
+      c = halfTurn(c, target);
+    }
+  }
+  out.corners = c;
+  out.found = true;
+  return out;
+}
+
+}  // namespace vgfc::calib

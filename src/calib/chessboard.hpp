@@ -1,0 +1,40 @@
+// Chessboard corners for vgfc-calibrate, with OpenCV (host only: the firmware never links it).
+//
+// Two detectors: findChessboardCornersSB, or findChessboardCorners + cornerSubPix; their
+// accuracy on rendered images is measured in tests/unit/test_calib_chessboard.cpp and
+// docs/results/calibration.md, and the default is the more accurate one.
+// Pixel convention: OpenCV puts the centre of pixel (0, 0) at (0, 0); vgfc's cameras and
+// renderer put it at (0.5, 0.5) (pixel (i, j) covers [i, i+1) x [j, j+1)), so 0.5 is added.
+// The order is fixed by the target frame (DESIGN 7.4), whatever the view: corner j = r cols + c
+// with x along the rows of cols corners, the frame right-handed with z into the board (so x to
+// y turns clockwise in the image, v down), and the origin at the inner corner whose (+x, +y)
+// square is black. When (cols + rows) is even the board looks the same turned by 180 deg and
+// the black square cannot tell the two orders apart; `ambiguous` then says so and the caller
+// resolves it from the robot motion (resolveHalfTurns in calibrate_command.hpp).
+#pragma once
+
+#include "calib/target.hpp"
+#include "calib/zhang.hpp"
+#include "vision/image.hpp"
+
+namespace vgfc::calib {
+
+enum class CornerDetector { kSectorBased, kClassicSubPix };
+
+struct ChessboardOptions {
+  CornerDetector detector = CornerDetector::kSectorBased;
+  double pixel_offset = 0.5;  // added to OpenCV's coordinates (see above)
+};
+
+struct Chessboard {
+  bool found = false;
+  bool ambiguous = false;  // 180-deg symmetric board: the order may be turned by a half turn
+  ViewCorners corners;     // target order
+};
+
+Chessboard detectChessboard(const GrayView& image, const ChessboardTarget& target, const ChessboardOptions& options = {});
+
+// The same corners with the origin moved to the opposite corner (a half turn about z).
+ViewCorners halfTurn(const ViewCorners& corners, const ChessboardTarget& target);
+
+}  // namespace vgfc::calib

@@ -1,0 +1,36 @@
+// calib.json (DESIGN 7.4), the result of vgfc-calibrate and the firmware's --calib input:
+//   { "K1": 3x3, "K2": 3x3, "T_c1_b": 4x4, "T_c1_c2": 4x4, "T_t_g": 4x4,
+//     "rms_px": r, "poses_used": [..],
+//     "sigma": { "K1": {"alpha","beta","gamma","u0","v0","k1","k2"}, "K2": {...},
+//                "T_c1_b": {"rotation_rad": [3], "translation_m": [3]}, "T_c1_c2": {...},
+//                "T_t_g": {...} },
+//     "dist1": [k1, k2], "dist2": [k1, k2], "image_size": [w, h] }
+// Matrices row-major nested arrays. "dist1", "dist2" (zero when not estimated), "image_size"
+// and "sigma" are vgfc extensions and optional on reading (documented in docs/calibration.md).
+// sigma's rotations are of w in R = R_est Exp(w), radians. Init-time code (allocates).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "calib/system.hpp"
+#include "camera/stereo.hpp"
+
+namespace vgfc::io {
+
+struct CalibrationFile {
+  StereoRig rig;  // K1, K2 (+ k1, k2), T_c1_b, T_c1_c2, image size
+  Pose T_t_g = Pose::Identity();
+  double rms_px = 0.0;
+  std::vector<int> poses_used;
+  calib::SystemSigma sigma;
+};
+
+std::string encodeCalibration(const CalibrationFile& c);
+CalibrationFile parseCalibration(const std::string& text, const std::string& name);
+
+// Atomic: a reader never sees half a file.
+void writeCalibration(const std::string& path, const CalibrationFile& c);
+CalibrationFile readCalibration(const std::string& path);
+
+}  // namespace vgfc::io
