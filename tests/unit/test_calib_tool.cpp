@@ -1,0 +1,182 @@
+// vgfc-calibrate (src/calib/calibrate_command) end to end on rendered datasets: the thesis rig at
+// 640 x 480 (K doubled, the same field of view) and the thesis' 8 x 6 target, whose half-turn
+// symmetry the robot motion resolves; then every bad input: exit 2, a message naming the
+// problem, and no calib.json.
+// The images come from the test renderer (calib_render.hpp) until hal/sim/render.hpp lands.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "calib/calibrate_command.hpp"
+#include "calib/thesis_rig.hpp"
+#include "calib_render.hpp"
+#include "io/calib_file.hpp"
+#include "io/dataset.hpp"
+#include "io/file.hpp"
+#include "math/pose.hpp"
+#include "math/rotation.hpp"
+
+namespace vgfc::calib {
+namespace {
+
+namespace fs = std::filesystem;
+
+SystemParameters renderRig() {
+  SystemParameters p = thesisRig();
+  for (int k = 0; k < 2; ++k) p.cam[k].K.topRows<2>() *= 2.0;
+  return p;
+}
+
+void writeDataset(const std::string& dir, const std::vector<Pose>& poses, bool blank = false) {
+  const SystemParameters rig = renderRig();
+  const ChessboardTarget t = thesisTarget();
+  io::DatasetWriter w(dir, t);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    io::PgmImage img[2];
+    for (int k = 0; k < 2; ++k) {
+      const Pose T_c_b = k == 0 ? rig.T_c1_b : Pose(rig.T_c1_c2.inverse() * rig.T_c1_b);
+      img[k] = test::renderChessboard(rig.cam[k], T_c_b * poses[i] * rig.T_t_g.inverse(), t, 640, 480, 2.0, 10 * i + k);
+      if (blank) std::fill(img[k].pixels.begin(), img[k].pixels.end(), 128);
+    }
+    w.add(static_cast<int>(i), poses[i], img[0].view(), img[1].view());
+  }
+  w.commit();
+}
+
+struct ToolRun {
+  int code;
+  std::string log;
+};
+
+ToolRun calibrate(const std::string& dataset, const std::string& out) {
+  std::ostringstream log;
+  const char* argv[] = {"vgfc-calibrate", dataset.c_str(), "-o", out.c_str()};
+  const int code = runCalibrateCommand(4, argv, log);
+  return {code, log.str()};
+}
+
+// One rendered dataset of the study poses for all tests (rendering is the slow part).
+class CalibTool : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    char tmpl[] = "/tmp/vgfc-test-calib-tool.XXXXXX";
+    root_ = mkdtemp(tmpl);
+    writeDataset(root_ + "/good", thesisStudyPoses());
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  // A copy of the good dataset to spoil.
+  std::string copy(const std::string& name) {
+    const std::string d = root_ + "/" + name;
+    fs::copy(root_ + "/good", d, fs::copy_options::recursive);
+    return d;
+  }
+  static std::string root_;
+};
+std::string CalibTool::root_;
+
+TEST_F(CalibTool, CalibratesTheRenderedRigWithinTheSpecification) {
+  const std::string out = root_ + "/calib.json";
+  const ToolRun r = calibrate(root_ + "/good", out);
+  ASSERT_EQ(r.code, 0) << r.log;
+  const io::CalibrationFile c = io::readCalibration(out);
+  const SystemParameters truth = renderRig();
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(c.rig.cam[k].K(0, 0) / truth.cam[k].K(0, 0), 1.0, 0.005) << r.log;
+    EXPECT_NEAR(c.rig.cam[k].K(1, 1) / truth.cam[k].K(1, 1), 1.0, 0.005);
+    EXPECT_NEAR(c.rig.cam[k].K(0, 2), truth.cam[k].K(0, 2), 3.0);
+    EXPECT_NEAR(c.rig.cam[k].K(1, 2), truth.cam[k].K(1, 2), 3.0);
+  }
+  const PoseDistance d = poseDistance(c.rig.T_c1_b, truth.T_c1_b);
+  EXPECT_LT(d.translation_m, 0.005);
+  EXPECT_LT(d.rotation_rad * 180 / M_PI, 0.3);
+  EXPECT_LT(c.rms_px, 0.3);
+  EXPECT_EQ(c.rig.width, 640);
+  std::printf("rendered rig: rms %.3f px, alpha1 %.2f (truth %.2f), u01 %.2f (%.2f), T_c1_b off by %.2f mm %.3f deg\n",
+              c.rms_px, c.rig.cam[0].K(0, 0), truth.cam[0].K(0, 0), c.rig.cam[0].K(0, 2), truth.cam[0].K(0, 2),
+              d.translation_m * 1e3, d.rotation_rad * 180 / M_PI);
+}
+
+void expectRefused(const ToolRun& r, const std::string& out, const std::string& message) {
+  EXPECT_EQ(r.code, 2) << r.log;
+  EXPECT_NE(r.log.find(message), std::string::npos) << r.log;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CalibTool, TruncatedImageIsRefusedByName) {
+  const std::string d = copy("truncated");
+  const std::string img = d + "/cam1/002.pgm";
+  const std::string bytes = io::readFile(img);
+  std::ofstream(img, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  expectRefused(calibrate(d, d + "/calib.json"), d + "/calib.json", "cam1/002.pgm: truncated PGM");
+}
+
+TEST_F(CalibTool, MissingImageIsRefusedByName) {
+  const std::string d = copy("missing");
+  fs::remove(d + "/cam2/005.pgm");
+  expectRefused(calibrate(d, d + "/calib.json"), d + "/calib.json", "cam2/005.pgm: cannot open");
+}
+
+TEST_F(CalibTool, NanInPosesIsRefusedWithFileAndLine) {
+  const std::string d = copy("nan");
+  std::string csv = io::readFile(d + "/poses.csv");
+  const std::size_t line3 = csv.find('\n', csv.find('\n', csv.find('\n') + 1) + 1);  // end of line 3
+  const std::size_t last_comma = csv.rfind(',', line3);
+  csv.replace(last_comma + 1, line3 - last_comma - 1, "nan");
+  std::ofstream(d + "/poses.csv") << csv;
+  expectRefused(calibrate(d, d + "/calib.json"), d + "/calib.json", "poses.csv:3: field 'tz' is not a finite number");
+}
+
+TEST_F(CalibTool, BadTargetJsonIsRefusedByKey) {
+  const std::string d = copy("target");
+  std::ofstream(d + "/target.json") << R"({"inner_corners": [8, 6], "square": 0.016})";
+  expectRefused(calibrate(d, d + "/calib.json"), d + "/calib.json", "target.json: square: unknown key");
+}
+
+TEST_F(CalibTool, TooFewViewsAreRefused) {
+  const std::vector<Pose> all = thesisStudyPoses();
+  const std::string d = root_ + "/two";
+  writeDataset(d, {all[0], all[1]});
+  expectRefused(calibrate(d, d + "/calib.json"), d + "/calib.json", "need at least 3");
+}
+
+TEST_F(CalibTool, TargetNotFoundAnywhereIsRefused) {
+  const std::vector<Pose> all = thesisStudyPoses();
+  const std::string d = root_ + "/blank";
+  writeDataset(d, {all[0], all[1], all[2]}, true);
+  const ToolRun r = calibrate(d, d + "/calib.json");
+  expectRefused(r, d + "/calib.json", "the target was not found in any image");
+  EXPECT_NE(r.log.find("cam2/001.pgm: target not found, skipped"), std::string::npos) << r.log;
+}
+
+TEST_F(CalibTool, RotationsAboutOneAxisAreRefusedAsParallel) {
+  // The target turned about one vertical line through its centre: every relative rotation has
+  // the same axis, which leaves T_t_g unobservable (2.7).
+  const Pose p0 = thesisStudyPoses()[0];
+  const SystemParameters rig = renderRig();
+  const Vec3 c = (p0 * rig.T_t_g.inverse()) * Vec3(0.056, 0.04, 0);
+  std::vector<Pose> poses;
+  for (double deg : {-30.0, -15.0, 0.0, 15.0, 30.0}) {
+    const Mat3 r = rotationFromAngleAxis(Vec3(0, 0, deg * M_PI / 180));
+    poses.push_back(makePose(r, c - r * c) * p0);
+  }
+  const std::string d = root_ + "/parallel";
+  writeDataset(d, poses);
+  expectRefused(calibrate(d, d + "/calib.json"), d + "/calib.json", "parallel");
+}
+
+TEST_F(CalibTool, BadCommandLinesAreRefused) {
+  std::ostringstream log;
+  const char* no_out[] = {"vgfc-calibrate", "x"};
+  EXPECT_EQ(runCalibrateCommand(2, no_out, log), 2);
+  const char* bad[] = {"vgfc-calibrate", "x", "-o", "y", "--loss", "l2"};
+  EXPECT_EQ(runCalibrateCommand(6, bad, log), 2);
+  EXPECT_NE(log.str().find("--loss: expected none, huber or cauchy, got 'l2'"), std::string::npos);
+  const char* nodir[] = {"vgfc-calibrate", "/nonexistent/ds", "-o", "y"};
+  EXPECT_EQ(runCalibrateCommand(4, nodir, log), 2);
+  EXPECT_NE(log.str().find("/nonexistent/ds: not a dataset directory"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace vgfc::calib
