@@ -6,8 +6,9 @@
 //    Nielsen's damping update. One pass over the residuals builds f, J^T J and J^T f.
 //  - kEigenMinpack: Eigen's unsupported LevenbergMarquardt (MINPACK's lmder: trust region,
 //    column-pivoted QR of the m x n Jacobian). Its lmpar copies the m x n factor on every
-//    inner iteration, which makes it ~10x slower on the tall problems of (2.8) (1536 x 28);
-//    it stays available as the reference the default is tested against (same minimum).
+//    inner iteration: on step 3 of (2.8) (1536 x 28) it takes 1.6x the CPU time of the default
+//    (BM_CalibrateSystem*, docs/results/calibration.md), more on the wider per-camera problems.
+//    It stays available as the reference the default is tested against (same minimum).
 #pragma once
 
 #include <Eigen/Core>

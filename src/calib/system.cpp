@@ -149,6 +149,22 @@ class SystemProblem : public LeastSquaresProblem {
   std::vector<double> weights_;  // per corner observation (robust loss)
 };
 
+// The model has an exact symmetry: K D and D R_c_b with D = diag(-1, -1, 1) (negative focal
+// lengths, the camera turned by a half turn about its optical axis) project every point alike,
+// and the optimiser can cross into it at high noise. Returns the member with alpha > 0.
+SystemParameters canonicalSigns(SystemParameters p) {
+  const Mat3 d = Vec3(-1, -1, 1).asDiagonal();
+  Pose T_c_b[2] = {p.T_c1_b, Pose(p.T_c1_c2.inverse() * p.T_c1_b)};
+  for (int k = 0; k < 2; ++k)
+    if (p.cam[k].K(0, 0) < 0) {
+      p.cam[k].K = p.cam[k].K * d;
+      T_c_b[k] = makePose(d * T_c_b[k].linear(), d * T_c_b[k].translation());
+    }
+  p.T_c1_b = T_c_b[0];
+  p.T_c1_c2 = T_c_b[0] * T_c_b[1].inverse();
+  return p;
+}
+
 void checkObservations(const SystemObservations& obs) {
   const std::size_t n = obs.T_b_g.size();
   if (obs.model.size() < 4) throw CalibError("the target has fewer than 4 corners");
@@ -343,7 +359,7 @@ SystemCalibration optimiseSystem(const SystemObservations& obs, const SystemPara
       if ((x - before).norm() < 1e-10 * (1.0 + x.norm())) break;
     }
   }
-  out.params = problem.decode(x);
+  out.params = canonicalSigns(problem.decode(x));
   out.converged = rep.converged;
   Eigen::VectorXd f(problem.residuals());
   Eigen::MatrixXd j;

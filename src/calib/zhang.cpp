@@ -236,6 +236,12 @@ CameraCalibration refineCamera(const std::vector<Vec3>& model, const std::vector
   CameraCalibration out;
   out.camera = problem.camera(x);
   for (std::size_t i = 0; i < views.size(); ++i) out.T_c_t.push_back(problem.viewPose(x, static_cast<int>(i)));
+  if (out.camera.K(0, 0) < 0) {
+    // The exact symmetry K D, D T_c_t (D = diag(-1, -1, 1)): keep alpha > 0.
+    const Mat3 d = Vec3(-1, -1, 1).asDiagonal();
+    out.camera.K = out.camera.K * d;
+    for (Pose& p : out.T_c_t) p = makePose(d * p.linear(), d * p.translation());
+  }
   out.rms_px = reprojectionRms(out.camera, out.T_c_t, model, views);
   return out;
 }

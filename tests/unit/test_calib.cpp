@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "calib/hand_target.hpp"
 #include "calib/least_squares.hpp"
@@ -156,6 +157,61 @@ TEST(CalibSystem, RecoversTheThesisRigFromNoiseFreeData) {
   EXPECT_LT(run.final.rms_px, 1e-7);
   EXPECT_TRUE(run.final.converged);
   EXPECT_EQ(run.final.corners, 2 * 8 * 48);
+}
+
+TEST(CalibSystem, BothSolversReachTheSameMinimum) {
+  const SystemObservations obs = thesisData(0.2, 11);
+  const InitialEstimate init = initialiseSystem(obs);
+  SystemOptions a, b;
+  b.solver = LeastSquaresSolver::kEigenMinpack;
+  const SystemCalibration ra = optimiseSystem(obs, init.params, a), rb = optimiseSystem(obs, init.params, b);
+  EXPECT_NEAR(ra.rms_px, rb.rms_px, 1e-9);
+  const Eigen::VectorXd d = systemParameterError(ra.params, rb.params, false);
+  const Eigen::VectorXd sd = ra.covariance.diagonal().cwiseSqrt();
+  for (int p = 0; p < d.size(); ++p) EXPECT_LT(std::abs(d(p)), 1e-4 * sd(p)) << systemParameterNames(false)[p];
+}
+
+// Outliers: 5% of the corners moved by 3-6 px. Huber and Cauchy stay near the truth; plain
+// least squares does not.
+TEST(CalibSystem, RobustLossResistsOutliers) {
+  SystemObservations obs = thesisData(0.1, 12);
+  test::Rng rng(13);
+  for (int k = 0; k < 2; ++k)
+    for (auto& v : obs.corners[k])
+      for (Vec2& c : v)
+        if (rng.uniform(0, 1) < 0.05) c += rng.unitVector().head<2>().normalized() * rng.uniform(3, 6);
+  const SystemParameters truth = thesisRig();
+  auto error = [&](RobustLoss loss) {
+    SystemOptions o;
+    o.loss = loss;
+    o.loss_scale_px = 0.3;
+    const CalibrationRun run = calibrateSystem(obs, o);
+    return poseDistance(run.final.params.T_c1_b, truth.T_c1_b).translation_m;
+  };
+  const double plain = error(RobustLoss::kNone), huber = error(RobustLoss::kHuber), cauchy = error(RobustLoss::kCauchy);
+  std::printf("T_c1_b error with 5%% outliers: least squares %.1f mm, Huber %.1f mm, Cauchy %.1f mm\n", plain * 1e3,
+              huber * 1e3, cauchy * 1e3);
+  EXPECT_LT(huber, 0.5 * plain);
+  EXPECT_LT(cauchy, 0.5 * plain);
+}
+
+// Radial distortion (k1, k2) in the data: estimated with the option, and the fit reaches the
+// noise level, which it cannot without it.
+TEST(CalibSystem, EstimatesRadialDistortion) {
+  SystemParameters truth = thesisRig();
+  truth.cam[0].k1 = -0.35, truth.cam[0].k2 = 0.2, truth.cam[1].k1 = -0.25, truth.cam[1].k2 = 0.1;
+  std::mt19937 gen(14);
+  const SystemObservations obs = virtualObservations(truth, thesisStudyPoses(), thesisTarget(), 0.05, gen);
+  SystemOptions with;
+  with.distortion = true;
+  const CalibrationRun run = calibrateSystem(obs, with);
+  const CalibrationRun without = calibrateSystem(obs);
+  EXPECT_LT(run.final.rms_px, 0.08);
+  EXPECT_GT(without.final.rms_px, run.final.rms_px);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(run.final.params.cam[k].k1, truth.cam[k].k1, 4 * run.final.sigma.cam[k][5] + 1e-3);
+    EXPECT_NEAR(run.final.params.cam[k].k2, truth.cam[k].k2, 4 * run.final.sigma.cam[k][6] + 1e-3);
+  }
 }
 
 TEST(CalibSystem, JacobianMatchesFiniteDifferences) {
