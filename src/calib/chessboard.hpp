@@ -2,8 +2,8 @@
 //
 // Two detectors: findChessboardCornersSB, or findChessboardCorners + cornerSubPix (5x5 window);
 // their accuracy on rendered images is measured in tests/unit/test_calib_chessboard.cpp and
-// docs/results/calibration.md: the classic one with cornerSubPix is the more accurate (0.04 vs
-// 0.06 px RMS, 0.1 vs 0.35 px worst), so it is the default.
+// docs/results/calibration.md: the classic one with cornerSubPix is the more accurate (0.05 vs
+// 0.06 px RMS, 0.14 vs 0.17 px worst on rendered boards), so it is the default.
 // Pixel convention: OpenCV puts the centre of pixel (0, 0) at (0, 0); vgfc's cameras and
 // renderer put it at (0.5, 0.5) (pixel (i, j) covers [i, i+1) x [j, j+1)), so 0.5 is added.
 // The order is fixed by the target frame (DESIGN 7.4), whatever the view: corner j = r cols + c

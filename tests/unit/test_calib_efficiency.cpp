@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "calib/least_squares.hpp"
 #include "calib/system.hpp"
@@ -52,10 +53,19 @@ TEST(CalibOracle, Step3IsEfficientAndWithinTheThesisAccuracy) {
   }
   const Eigen::VectorXd rms = (sum2 / seeds).cwiseSqrt();
   reported /= seeds;
+  double lo = 1e9, hi = 0;
   for (int p = 0; p < crb.size(); ++p) {
+    lo = std::min(lo, rms(p) / crb(p));
+    hi = std::max(hi, rms(p) / crb(p));
+    std::printf("%-12s rms %.4g  crb %.4g  ratio %.3f  reported sigma / crb %.3f\n", names[p].c_str(), rms(p), crb(p),
+                rms(p) / crb(p), reported(p) / crb(p));
     EXPECT_NEAR(rms(p) / crb(p), 1.0, 0.15) << names[p] << " rms " << rms(p) << " crb " << crb(p);
     EXPECT_NEAR(reported(p) / crb(p), 1.0, 0.05) << names[p];
   }
+  std::printf("rms / crb over %d seeds: %.3f .. %.3f\n", seeds, lo, hi);
+  std::printf("mean |error| over 50 seeds (rows tx ty tz [m], theta x y z [deg]; columns T_c1_b T_c1_c2 T_t_g):\n");
+  for (int r = 0; r < 6; ++r)
+    std::printf("  %.4g %.4g %.4g\n", mean_abs(r, 0), mean_abs(r, 1), mean_abs(r, 2));
   // The thesis' "< 1 cm, < 1 deg" (section 4) for every pose.
   EXPECT_LT(mean_abs.topRows<3>().maxCoeff(), 0.01) << mean_abs;
   EXPECT_LT(mean_abs.bottomRows<3>().maxCoeff(), 1.0) << mean_abs;
