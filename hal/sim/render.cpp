@@ -818,6 +818,24 @@ struct Bilinear {
     *Y = y0 + a * yu + b * (yv + a * yuv);
     *q = q0 + a * qu + b * (qv + a * quv);
   }
+  // The edge filter at sub-sample (a, b), whose plane point is (px, py) = (X, Y) / q: the exact
+  // derivative of the projective map there (a plane seen at a grazing angle changes its scale
+  // across a pixel).
+  Filter filterAt(double a, double b, double q, double px, double py, double h) const {
+    const double inv = 1.0 / q;
+    const double qa = qu + b * quv, qb = qv + a * quv;
+    Filter f;
+    f.ux = (xu + b * xuv - px * qa) * inv;
+    f.uy = (yu + b * yuv - py * qa) * inv;
+    f.vx = (xv + a * xuv - px * qb) * inv;
+    f.vy = (yv + a * yuv - py * qb) * inv;
+    f.h = h;
+    f.ax = h * std::abs(f.ux);
+    f.bx = h * std::abs(f.vx);
+    f.ay = h * std::abs(f.uy);
+    f.by = h * std::abs(f.vy);
+    return f;
+  }
 };
 
 // A pixel that one patch covers, crossed by texture edges only.
@@ -837,16 +855,17 @@ double TileRenderer::supersampleOne(const TileCand& c, int ci, std::uint32_t dis
       double X, Y, q;
       bl.at(a, b, &X, &Y, &q);
       const double inv = 1.0 / q;
-      sum += reflectanceAt(tex, X * inv, Y * inv, f, discs);
+      const double px = X * inv, py = Y * inv;
+      sum += reflectanceAt(tex, px, py, f.h > 0.0 ? bl.filterAt(a, b, q, px, py, h) : f, discs);
     }
   }
   return c.pp->scale * sum * (h * h) + offset_;
 }
 
-// A pixel with a silhouette or a depth crossing. Each sub-sample finds its two nearest hits;
-// the nearest covers the fraction f1 of the sub-sample (its silhouette filtered like a texture
-// edge), the next one up to the rest (so the two faces at a box edge add up), and the
-// background shows through what is left.
+// A pixel with a silhouette or a depth crossing. At each sub-sample the hits are composited
+// front to back: each covers the fraction f of the sub-sample that its rectangle covers (the
+// silhouette box-filtered like a texture edge), up to what the nearer ones left, so the two
+// faces at a box edge add up; the background shows through the rest.
 double TileRenderer::supersampleMany(const int* active, int n_active, int ci) {
   const int gw = nx_ + 1;
   const double h = 1.0 / n_;
@@ -872,44 +891,42 @@ double TileRenderer::supersampleMany(const int* active, int n_active, int ci) {
   }
   const double bg = w_.background;
   double sum = 0.0;
+  struct Hit {
+    int k;
+    double q, f, x, y;
+    Filter filter;
+  };
+  Hit hits[kMaxPatches];
   for (int sb = 0; sb < n_; ++sb) {
     const double b = (sb + 0.5) * h;
     for (int sa = 0; sa < n_; ++sa) {
       const double a = (sa + 0.5) * h;
-      int k1 = -1, k2 = -1;
-      double q1 = kMinQ, q2 = kMinQ, f1 = 0, f2 = 0, x1 = 0, y1 = 0, x2 = 0, y2 = 0;
+      int n_hits = 0;
       for (int k = 0; k < n_active; ++k) {
         double X, Y, q;
         loc[k].bl.at(a, b, &X, &Y, &q);
-        if (!(q > q2)) continue;
+        if (!(q > kMinQ)) continue;
         const double inv = 1.0 / q;
         const double px = X * inv, py = Y * inv;
-        const double f = rectCoverage(*loc[k].c->pp, px, py, loc[k].f);
+        const Filter lf = loc[k].f.h > 0.0 ? loc[k].bl.filterAt(a, b, q, px, py, h) : loc[k].f;
+        const double f = rectCoverage(*loc[k].c->pp, px, py, lf);
         if (f <= 0.0) continue;
-        if (q > q1) {
-          k2 = k1, q2 = q1, f2 = f1, x2 = x1, y2 = y1;
-          k1 = k, q1 = q, f1 = f, x1 = px, y1 = py;
-        } else {
-          k2 = k, q2 = q, f2 = f, x2 = px, y2 = py;
+        int at = n_hits++;  // insertion by decreasing q: nearest first
+        while (at > 0 && hits[at - 1].q < q) {
+          hits[at] = hits[at - 1];
+          --at;
         }
+        hits[at] = Hit{k, q, f, px, py, lf};
       }
-      double v = bg;
-      if (k1 >= 0) {
-        const Local& l1 = loc[k1];
-        const double v1 = l1.c->pp->scale * reflectanceAt(l1.c->pp->patch->texture, x1, y1, l1.f, l1.discs) + offset_;
-        if (f1 >= 1.0) {
-          v = v1;
-        } else {
-          double v2 = bg, share2 = 0.0;
-          if (k2 >= 0) {
-            const Local& l2 = loc[k2];
-            v2 = l2.c->pp->scale * reflectanceAt(l2.c->pp->patch->texture, x2, y2, l2.f, l2.discs) + offset_;
-            share2 = std::min(f2, 1.0 - f1);
-          }
-          v = f1 * v1 + share2 * v2 + (1.0 - f1 - share2) * bg;
-        }
+      double v = 0.0, left = 1.0;
+      for (int i = 0; i < n_hits && left > 0.0; ++i) {
+        const Hit& hit = hits[i];
+        const Local& l = loc[hit.k];
+        const double share = std::min(hit.f, left);
+        v += share * (l.c->pp->scale * reflectanceAt(l.c->pp->patch->texture, hit.x, hit.y, hit.filter, l.discs) + offset_);
+        left -= share;
       }
-      sum += v;
+      sum += v + left * bg;
     }
   }
   return sum * (h * h);

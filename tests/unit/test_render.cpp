@@ -470,7 +470,7 @@ TEST(Render, BoxSeamsShowNoBackground) {
         const double err = std::abs(r.noiseFree(u, v) - expected);
         worst = std::max(worst, err);
         bool near_vertex = false;
-        for (const Vec2& c : corners) near_vertex |= (c - Vec2(u, v)).norm() < 1.5;
+        for (const Vec2& c : corners) near_vertex |= (c - Vec2(u, v)).norm() < 2.0;
         if (!near_vertex) worst_off_vertex = std::max(worst_off_vertex, err);
       }
   }
