@@ -141,50 +141,57 @@ const Ziggurat& ziggurat() {
   return z;
 }
 
-}  // namespace
-
-void GaussianNoise::reseed(std::uint64_t seed) {
+inline void seedState(std::uint64_t seed, std::uint64_t* s) {
   std::uint64_t x = seed;
-  for (auto& s : s_) s = splitMix64(&x);
+  for (int k = 0; k < 4; ++k) s[k] = splitMix64(&x);
 }
 
-std::uint64_t GaussianNoise::nextBits() {  // xoshiro256** (Blackman and Vigna)
-  const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-  const std::uint64_t t = s_[1] << 17;
-  s_[2] ^= s_[0];
-  s_[3] ^= s_[1];
-  s_[1] ^= s_[2];
-  s_[0] ^= s_[3];
-  s_[2] ^= t;
-  s_[3] = rotl(s_[3], 45);
+inline std::uint64_t xoshiroNext(std::uint64_t* s) {  // xoshiro256** (Blackman and Vigna)
+  const std::uint64_t result = rotl(s[1] * 5, 7) * 9;
+  const std::uint64_t t = s[1] << 17;
+  s[2] ^= s[0];
+  s[3] ^= s[1];
+  s[1] ^= s[2];
+  s[0] ^= s[3];
+  s[2] ^= t;
+  s[3] = rotl(s[3], 45);
   return result;
 }
 
-double GaussianNoise::uniform() { return (static_cast<double>(nextBits() >> 11) + 0.5) * 0x1.0p-53; }
+inline double uniformOpen(std::uint64_t* s) { return (static_cast<double>(xoshiroNext(s) >> 11) + 0.5) * 0x1.0p-53; }
 
-double GaussianNoise::tail(bool positive) {
+// The tail beyond r (Marsaglia's method), rarely reached.
+[[gnu::noinline]] double normalTail(std::uint64_t* s, bool positive) {
   const double r = Ziggurat::kR;
   double x, y;
   do {
-    x = -std::log(uniform()) / r;
-    y = -std::log(uniform());
+    x = -std::log(uniformOpen(s)) / r;
+    y = -std::log(uniformOpen(s));
   } while (y + y < x * x);
   return positive ? r + x : -r - x;
 }
 
-double GaussianNoise::normal() {
-  const Ziggurat& z = ziggurat();
+// One standard normal deviate: the layer index from the low 7 bits, the signed 32-bit value
+// from the high 32 (disjoint bits, so layer and value are independent).
+inline double zigguratNormal(std::uint64_t* s, const Ziggurat& z) {
   for (;;) {
-    const std::uint64_t bits = nextBits();
+    const std::uint64_t bits = xoshiroNext(s);
     const int i = static_cast<int>(bits & 127);
     const auto hz = static_cast<std::int32_t>(bits >> 32);
     const std::uint32_t mag = hz < 0 ? 0u - static_cast<std::uint32_t>(hz) : static_cast<std::uint32_t>(hz);
     const double x = hz * z.w[i];
     if (mag < z.k[i]) return x;
-    if (i == 0) return tail(hz > 0);
-    if (z.f[i] + uniform() * (z.f[i - 1] - z.f[i]) < std::exp(-0.5 * x * x)) return x;
+    if (i == 0) return normalTail(s, hz > 0);
+    if (z.f[i] + uniformOpen(s) * (z.f[i - 1] - z.f[i]) < std::exp(-0.5 * x * x)) return x;
   }
 }
+
+}  // namespace
+
+void GaussianNoise::reseed(std::uint64_t seed) { seedState(seed, s_); }
+std::uint64_t GaussianNoise::nextBits() { return xoshiroNext(s_); }
+double GaussianNoise::uniform() { return uniformOpen(s_); }
+double GaussianNoise::normal() { return zigguratNormal(s_, ziggurat()); }
 
 std::uint64_t frameSeed(std::uint64_t run_seed, int camera, std::uint64_t frame) {
   std::uint64_t x = run_seed;
@@ -212,6 +219,7 @@ constexpr int kTileCorners = (kTile + 1) * (kTile + 1);
 constexpr double kMinQ = 1e-9;     // inverse depth below which a ray misses a plane (1e9 m)
 constexpr double kNearClip = 1e-6; // clipping depth of a patch's image bounding box
 constexpr int kMaxRasterSpan = 32; // texels a footprint may span for the direct box filter
+constexpr double kAffineTolerance = 0.001;  // see nearlyAffine()
 
 // Out-codes of a corner against a patch rectangle; kBehind when the ray misses the plane.
 constexpr std::uint8_t kLeft = 1, kRight = 2, kBelow = 4, kAbove = 8, kBehind = 16;
@@ -285,7 +293,15 @@ inline bool squareDark(const Chessboard& cb, long a, long b) {
   return a >= -1 && a < cb.cols && b >= -1 && b < cb.rows && ((a + b) & 1) == 0;
 }
 
-enum class Coverage { kUniform, kRasterOnly, kEdges };
+// What a texture does over a footprint: one reflectance; one straight chessboard line between
+// two (Line); one reflectance times the ink raster; or anything else (edges: supersample).
+enum class Coverage { kUniform, kOneLine, kRasterOnly, kEdges };
+
+// A chessboard line x = pos (x_line) or y = pos, reflectance r_lo below it and r_hi above.
+struct Line {
+  bool x_line;
+  double pos, r_lo, r_hi;
+};
 
 bool rasterMarked(const RasterLayer& r, const Box& b) {
   const double inv = 1.0 / r.texel_m;
@@ -332,20 +348,29 @@ double rasterAverage(const RasterLayer& r, const Box& b) {
   return sum / area;
 }
 
-// What the texture does over the box: one reflectance (*refl), that times the raster, or edges.
-// discs_in limits the discs looked at; *discs_out gets those that reach into the box.
+// What the texture does over the box (Coverage), with the reflectance (*refl) or the line
+// (*line). discs_in limits the discs looked at; *discs_out gets those that reach into the box.
 Coverage textureOver(const Texture& t, const Box& b, std::uint32_t discs_in, double* refl,
-                     std::uint32_t* discs_out) {
+                     std::uint32_t* discs_out, Line* line) {
   double r = t.reflectance;
-  bool edges = false;
+  bool edges = false, one_line = false;
   const Chessboard& cb = t.chessboard;
   if (cb.present()) {
     const double s = cb.square_m;
     if (!(b.x1 < -s || b.x0 > cb.cols * s || b.y1 < -s || b.y0 > cb.rows * s)) {
-      const double a0 = std::floor(b.x0 / s), a1 = std::floor(b.x1 / s);
-      const double c0 = std::floor(b.y0 / s), c1 = std::floor(b.y1 / s);
+      const long a0 = static_cast<long>(std::floor(b.x0 / s)), a1 = static_cast<long>(std::floor(b.x1 / s));
+      const long c0 = static_cast<long>(std::floor(b.y0 / s)), c1 = static_cast<long>(std::floor(b.y1 / s));
+      auto cell = [&](long a, long c) { return squareDark(cb, a, c) ? cb.dark_reflectance : t.reflectance; };
       if (a0 == a1 && c0 == c1) {
-        if (squareDark(cb, static_cast<long>(a0), static_cast<long>(c0))) r = cb.dark_reflectance;
+        r = cell(a0, c0);
+      } else if (c0 == c1 && a1 == a0 + 1) {
+        *line = Line{true, a1 * s, cell(a0, c0), cell(a1, c0)};
+        one_line = line->r_lo != line->r_hi;
+        r = line->r_lo;
+      } else if (a0 == a1 && c1 == c0 + 1) {
+        *line = Line{false, c1 * s, cell(a0, c0), cell(a0, c1)};
+        one_line = line->r_lo != line->r_hi;
+        r = line->r_lo;
       } else {
         edges = true;
       }
@@ -361,7 +386,8 @@ Coverage textureOver(const Texture& t, const Box& b, std::uint32_t discs_in, dou
     const double fx = std::max(std::abs(b.x0 - cx), std::abs(b.x1 - cx));
     const double fy = std::max(std::abs(b.y0 - cy), std::abs(b.y1 - cy));
     if (fx * fx + fy * fy <= rad * rad) {
-      r = d.reflectance;  // the box lies inside the disc
+      r = d.reflectance;  // the box lies inside the disc, which hides what is under it
+      one_line = false;
     } else {
       edges = true;
     }
@@ -371,9 +397,9 @@ Coverage textureOver(const Texture& t, const Box& b, std::uint32_t discs_in, dou
   if (edges) return Coverage::kEdges;
   if (t.raster.present() && rasterMarked(t.raster, b)) {
     const double span = std::max(b.x1 - b.x0, b.y1 - b.y0) / t.raster.texel_m;
-    return span <= kMaxRasterSpan ? Coverage::kRasterOnly : Coverage::kEdges;
+    return span <= kMaxRasterSpan && !one_line ? Coverage::kRasterOnly : Coverage::kEdges;
   }
-  return Coverage::kUniform;
+  return one_line ? Coverage::kOneLine : Coverage::kUniform;
 }
 
 // The derivative of the plane point with respect to the pixel (u, v) over one pixel, and the
@@ -454,6 +480,24 @@ inline double rectCoverage(const Prepared& pp, double px, double py, const Filte
   if (px >= pp.min_x + hx && px <= pp.max_x - hx && py >= pp.min_y + hy && py <= pp.max_y - hy) return 1.0;
   return boxStep(px - pp.min_x, f.ax, f.bx) * boxStep(pp.max_x - px, f.ax, f.bx) * boxStep(py - pp.min_y, f.ay, f.by) *
          boxStep(pp.max_y - py, f.ay, f.by);
+}
+
+// The plane point at the pixel's centre (the bilinear interpolation of G x there).
+inline void pixelCentre(const Corner& c00, const Corner& c10, const Corner& c01, const Corner& c11, double* px,
+                        double* py) {
+  const double inv = 1.0 / (c00.q + c10.q + c01.q + c11.q);
+  *px = (c00.X + c10.X + c01.X + c11.X) * inv;
+  *py = (c00.Y + c10.Y + c01.Y + c11.Y) * inv;
+}
+
+// Whether the plane map is affine enough over the pixel for one analytic step: the centre's
+// plane point against the mean of the corners', relative to the footprint (a plane seen at a
+// grazing angle changes scale across the pixel; then supersample).
+inline bool nearlyAffine(const Corner& c00, const Corner& c10, const Corner& c01, const Corner& c11, double px,
+                         double py, const Filter& f) {
+  const double mx = 0.25 * (c00.px + c10.px + c01.px + c11.px), my = 0.25 * (c00.py + c10.py + c01.py + c11.py);
+  const double size = std::abs(f.ux) + std::abs(f.vx) + std::abs(f.uy) + std::abs(f.vy);
+  return std::abs(mx - px) + std::abs(my - py) <= kAffineTolerance * size;
 }
 
 inline Box cornerBox(const Corner& a, const Corner& b, const Corner& c, const Corner& d) {
@@ -614,6 +658,7 @@ class TileRenderer {
   void evalInterior(TileCand& c);
   void fill(float value);
   void pixel(int i, int j);
+  bool oneSilhouette(const int* active, int n_active, int ci, double* value);
   double supersampleOne(const TileCand& c, int ci, std::uint32_t discs);
   double supersampleMany(const int* active, int n_active, int ci);
 
@@ -703,7 +748,9 @@ void TileRenderer::tile(int tx, int ty) {
     const Texture& tex = pp.patch->texture;
     const std::uint32_t all_discs = tex.disc_count >= 32 ? ~0u : ((1u << tex.disc_count) - 1u);
     if (c.box_valid) {
-      c.cov = textureOver(tex, b, all_discs, &c.refl, &c.discs);
+      Line line;
+      c.cov = textureOver(tex, b, all_discs, &c.refl, &c.discs, &line);
+      if (c.cov == Coverage::kOneLine) c.cov = Coverage::kEdges;  // over a tile: decide per pixel
     } else {
       c.cov = Coverage::kEdges;
       c.refl = tex.reflectance;
@@ -781,19 +828,26 @@ void TileRenderer::pixel(int i, int j) {
     }
   }
   if (!clear) {
-    out = static_cast<float>(supersampleMany(active, n_active, ci));
-    ++stats_->supersampled_pixels;
+    double v;
+    if (oneSilhouette(active, n_active, ci, &v)) {
+      out = static_cast<float>(v);
+      ++stats_->uniform_pixels;
+    } else {
+      out = static_cast<float>(supersampleMany(active, n_active, ci));
+      ++stats_->supersampled_pixels;
+    }
     return;
   }
   const TileCand& c = cand_[winner];
+  const Corner* g = c.grid + ci;
   double refl = c.refl;
   std::uint32_t discs = c.discs;
   Coverage cov = c.cov;
   Box box{};
+  Line line;
   if (cov != Coverage::kUniform) {
-    const Corner* g = c.grid + ci;
     box = cornerBox(g[0], g[1], g[gw], g[gw + 1]);
-    cov = textureOver(c.pp->patch->texture, box, c.discs, &refl, &discs);
+    cov = textureOver(c.pp->patch->texture, box, c.discs, &refl, &discs, &line);
   }
   if (cov == Coverage::kEdges) {
     out = static_cast<float>(supersampleOne(c, ci, discs));
@@ -801,9 +855,83 @@ void TileRenderer::pixel(int i, int j) {
     return;
   }
   if (cov == Coverage::kRasterOnly) refl *= rasterAverage(c.pp->patch->texture.raster, box);
+  if (cov == Coverage::kOneLine) {
+    // One straight line across the pixel: the exact fraction on its upper side (the pixel's
+    // footprint is affine to second order).
+    double px, py;
+    pixelCentre(g[0], g[1], g[gw], g[gw + 1], &px, &py);
+    const Filter f = pixelFilter(g[0], g[1], g[gw], g[gw + 1], 1.0);
+    if (!nearlyAffine(g[0], g[1], g[gw], g[gw + 1], px, py, f)) {
+      out = static_cast<float>(supersampleOne(c, ci, discs));
+      ++stats_->supersampled_pixels;
+      return;
+    }
+    const double hi = line.x_line ? boxStep(px - line.pos, f.ax, f.bx) : boxStep(py - line.pos, f.ay, f.by);
+    refl = line.r_lo + hi * (line.r_hi - line.r_lo);
+  }
   out = static_cast<float>(c.pp->scale * refl + offset_);
   ++stats_->uniform_pixels;
 }
+
+// A pixel crossed by one straight edge of one patch's rectangle, in front of a patch that covers
+// the pixel (or of nothing), both textures uniform over it: the exact fraction on each side.
+bool TileRenderer::oneSilhouette(const int* active, int n_active, int ci, double* value) {
+  if (n_active > 2) return false;
+  const int gw = nx_ + 1;
+  int front = -1, back = -1;
+  std::uint8_t edge = 0;
+  for (int a = 0; a < n_active; ++a) {
+    const Corner* g = cand_[active[a]].grid + ci;
+    const std::uint8_t any = g[0].code | g[1].code | g[gw].code | g[gw + 1].code;
+    if (any == 0) {
+      back = active[a];
+    } else {
+      if (front >= 0 || (any & kBehind) || (any & (any - 1))) return false;  // one edge bit only
+      front = active[a];
+      edge = any;
+    }
+  }
+  if (front < 0) return false;
+  const Corner* gf = cand_[front].grid + ci;
+  double v_back = w_.background;
+  if (back >= 0) {
+    const Corner* gb = cand_[back].grid + ci;
+    if (!(gb[0].q < gf[0].q && gb[1].q < gf[1].q && gb[gw].q < gf[gw].q && gb[gw + 1].q < gf[gw + 1].q)) return false;
+    double refl = cand_[back].refl;
+    if (cand_[back].cov != Coverage::kUniform) {
+      std::uint32_t discs;
+      Line line;
+      if (textureOver(cand_[back].pp->patch->texture, cornerBox(gb[0], gb[1], gb[gw], gb[gw + 1]), cand_[back].discs,
+                      &refl, &discs, &line) != Coverage::kUniform)
+        return false;
+    }
+    v_back = cand_[back].pp->scale * refl + offset_;
+  }
+  double refl = cand_[front].refl;
+  if (cand_[front].cov != Coverage::kUniform) {
+    std::uint32_t discs;
+    Line line;
+    if (textureOver(cand_[front].pp->patch->texture, cornerBox(gf[0], gf[1], gf[gw], gf[gw + 1]), cand_[front].discs,
+                    &refl, &discs, &line) != Coverage::kUniform)
+      return false;
+  }
+  const double v_front = cand_[front].pp->scale * refl + offset_;
+  const Prepared& pp = *cand_[front].pp;
+  double px, py;
+  pixelCentre(gf[0], gf[1], gf[gw], gf[gw + 1], &px, &py);
+  const Filter f = pixelFilter(gf[0], gf[1], gf[gw], gf[gw + 1], 1.0);
+  if (!nearlyAffine(gf[0], gf[1], gf[gw], gf[gw + 1], px, py, f)) return false;
+  double inside;
+  switch (edge) {
+    case kLeft: inside = boxStep(px - pp.min_x, f.ax, f.bx); break;
+    case kRight: inside = boxStep(pp.max_x - px, f.ax, f.bx); break;
+    case kBelow: inside = boxStep(py - pp.min_y, f.ay, f.by); break;
+    default: inside = boxStep(pp.max_y - py, f.ay, f.by); break;
+  }
+  *value = inside * v_front + (1.0 - inside) * v_back;
+  return true;
+}
+
 
 // Bilinear interpolation of G x over a pixel from its corners: v(a, b) = v0 + a du + b dv + ab duv.
 struct Bilinear {
@@ -866,35 +994,56 @@ double TileRenderer::supersampleOne(const TileCand& c, int ci, std::uint32_t dis
 // front to back: each covers the fraction f of the sub-sample that its rectangle covers (the
 // silhouette box-filtered like a texture edge), up to what the nearer ones left, so the two
 // faces at a box edge add up; the background shows through the rest.
-double TileRenderer::supersampleMany(const int* active, int n_active, int ci) {
+double TileRenderer::supersampleMany(const int* active_in, int n_in, int ci) {
   const int gw = nx_ + 1;
   const double h = 1.0 / n_;
+  // Drop the candidates hidden, at all four corners, behind one that covers the pixel.
+  int active[kMaxPatches];
+  int n_active = 0;
+  for (int a = 0; a < n_in; ++a) {
+    const Corner* go = cand_[active_in[a]].grid + ci;
+    bool hidden = false;
+    for (int c = 0; c < n_in && !hidden; ++c) {
+      if (c == a) continue;
+      const Corner* gc = cand_[active_in[c]].grid + ci;
+      if (gc[0].code | gc[1].code | gc[gw].code | gc[gw + 1].code) continue;  // does not cover
+      hidden = go[0].q < gc[0].q && go[1].q < gc[1].q && go[gw].q < gc[gw].q && go[gw + 1].q < gc[gw + 1].q;
+    }
+    if (!hidden) active[n_active++] = active_in[a];
+  }
   struct Local {
     const TileCand* c;
     Bilinear bl;
-    Filter f;
+    Filter f;            // over the pixel (h = 0: some corner misses the plane, hard edges)
+    double mx, my;       // twice the pixel filter's half-extent: the band where edges need care
+    bool textured;       // whether the texture has edges that need the filter
     std::uint32_t discs;
   };
   Local loc[kMaxPatches];
   for (int a = 0; a < n_active; ++a) {
     const TileCand& c = cand_[active[a]];
     const Corner* g = c.grid + ci;
+    const Texture& tex = c.pp->patch->texture;
     std::uint32_t discs = c.discs;
     if (!((g[0].code | g[1].code | g[gw].code | g[gw + 1].code) & kBehind)) {
       double refl;
-      textureOver(c.pp->patch->texture, cornerBox(g[0], g[1], g[gw], g[gw + 1]), c.discs, &refl, &discs);
+      Line line;
+      textureOver(tex, cornerBox(g[0], g[1], g[gw], g[gw + 1]), c.discs, &refl, &discs, &line);
     }
-    loc[a].c = &c;
-    loc[a].bl.set(g[0], g[1], g[gw], g[gw + 1]);
-    loc[a].f = pixelFilter(g[0], g[1], g[gw], g[gw + 1], h);
-    loc[a].discs = discs;
+    Local& l = loc[a];
+    l.c = &c;
+    l.bl.set(g[0], g[1], g[gw], g[gw + 1]);
+    l.f = pixelFilter(g[0], g[1], g[gw], g[gw + 1], h);
+    l.mx = l.f.ax + l.f.bx;
+    l.my = l.f.ay + l.f.by;
+    l.textured = discs != 0 || tex.chessboard.present();
+    l.discs = discs;
   }
   const double bg = w_.background;
   double sum = 0.0;
   struct Hit {
     int k;
     double q, f, x, y;
-    Filter filter;
   };
   Hit hits[kMaxPatches];
   for (int sb = 0; sb < n_; ++sb) {
@@ -903,27 +1052,33 @@ double TileRenderer::supersampleMany(const int* active, int n_active, int ci) {
       const double a = (sa + 0.5) * h;
       int n_hits = 0;
       for (int k = 0; k < n_active; ++k) {
+        const Local& l = loc[k];
         double X, Y, q;
-        loc[k].bl.at(a, b, &X, &Y, &q);
+        l.bl.at(a, b, &X, &Y, &q);
         if (!(q > kMinQ)) continue;
         const double inv = 1.0 / q;
         const double px = X * inv, py = Y * inv;
-        const Filter lf = loc[k].f.h > 0.0 ? loc[k].bl.filterAt(a, b, q, px, py, h) : loc[k].f;
-        const double f = rectCoverage(*loc[k].c->pp, px, py, lf);
-        if (f <= 0.0) continue;
+        const Prepared& pp = *l.c->pp;
+        if (px < pp.min_x - l.mx || px > pp.max_x + l.mx || py < pp.min_y - l.my || py > pp.max_y + l.my) continue;
+        double f = 1.0;
+        if (px < pp.min_x + l.mx || px > pp.max_x - l.mx || py < pp.min_y + l.my || py > pp.max_y - l.my) {
+          f = rectCoverage(pp, px, py, l.f.h > 0.0 ? l.bl.filterAt(a, b, q, px, py, h) : l.f);
+          if (f <= 0.0) continue;
+        }
         int at = n_hits++;  // insertion by decreasing q: nearest first
         while (at > 0 && hits[at - 1].q < q) {
           hits[at] = hits[at - 1];
           --at;
         }
-        hits[at] = Hit{k, q, f, px, py, lf};
+        hits[at] = Hit{k, q, f, px, py};
       }
       double v = 0.0, left = 1.0;
       for (int i = 0; i < n_hits && left > 0.0; ++i) {
         const Hit& hit = hits[i];
         const Local& l = loc[hit.k];
         const double share = std::min(hit.f, left);
-        v += share * (l.c->pp->scale * reflectanceAt(l.c->pp->patch->texture, hit.x, hit.y, hit.filter, l.discs) + offset_);
+        const Filter f = l.textured && l.f.h > 0.0 ? l.bl.filterAt(a, b, hit.q, hit.x, hit.y, h) : l.f;
+        v += share * (l.c->pp->scale * reflectanceAt(l.c->pp->patch->texture, hit.x, hit.y, f, l.discs) + offset_);
         left -= share;
       }
       sum += v + left * bg;
@@ -946,15 +1101,17 @@ RenderStatus Renderer::render(const Scene& scene, const Pose& T_c_b, const Senso
   for (int ty = 0; ty < w.tiles_y; ++ty)
     for (int tx = 0; tx < w.tiles_x; ++tx) tiles.tile(tx, ty);
 
-  // Sensor noise in raster order, rounding, saturation.
-  GaussianNoise noise(seed);
+  // Sensor noise in raster order (the stream of GaussianNoise(seed)), rounding, saturation.
+  std::uint64_t state[4];
+  seedState(seed, state);
+  const Ziggurat& zig = ziggurat();
   const double sigma = sensor.noise_sigma;
   for (int y = 0; y < height_; ++y) {
     const float* src = &w.radiance[static_cast<std::size_t>(y) * width_];
     std::uint8_t* dst = out.row(y);
     for (int x = 0; x < width_; ++x) {
       double v = src[x];
-      if (sigma > 0.0) v += sigma * noise.normal();
+      if (sigma > 0.0) v += sigma * zigguratNormal(state, zig);
       v = v < 0.0 ? 0.0 : (v > 255.0 ? 255.0 : v);
       dst[x] = static_cast<std::uint8_t>(v + 0.5);
     }

@@ -180,7 +180,6 @@ class GaussianNoise {
   double normal();
 
  private:
-  double tail(bool positive);
   std::uint64_t s_[4];
 };
 

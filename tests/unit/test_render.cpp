@@ -606,6 +606,12 @@ TEST(Render, SensorNoiseHasTheGivenSigmaAndIsDeterministicPerSeed) {
   ASSERT_EQ(r.render(scene, T_c_b, sensor, 12, c.mutableView()), RenderStatus::kOk);
   EXPECT_EQ(std::memcmp(a.view().data, b.view().data, kW * kH), 0);
   EXPECT_NE(std::memcmp(a.view().data, c.view().data, kW * kH), 0);
+  // The noise is GaussianNoise(seed) drawn in raster order.
+  GaussianNoise g(11);
+  for (int i = 0; i < kW * kH; ++i) {
+    const double v = std::clamp(r.noiseFree(i % kW, i / kW) + sensor.noise_sigma * g.normal(), 0.0, 255.0);
+    ASSERT_EQ(b.view().data[i], static_cast<std::uint8_t>(v + 0.5)) << i;
+  }
   // A second renderer of the same camera gives the same bytes too.
   Renderer r2(cam, kW, kH);
   ASSERT_EQ(r2.render(scene, T_c_b, sensor, 11, c.mutableView()), RenderStatus::kOk);
