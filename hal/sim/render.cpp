@@ -16,6 +16,8 @@
 
 namespace vgfc::sim {
 
+static_assert(kMaxDiscsPerPatch <= 32, "disc sets are 32-bit masks");
+
 // ---- textures and the scene -----------------------------------------------------------------
 
 bool Texture::addDisc(const Vec2& centre_m, double radius_m, double disc_reflectance) {
@@ -272,8 +274,9 @@ inline double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
 // distance over the square is that of a sum of two uniforms, so the fraction is their CDF
 // (quadratic ends, linear middle). Exact for a straight edge; a = b = 0 is a hard step.
 inline double boxStep(double d, double a, double b) {
-  const double p = std::max(a, b), m = std::min(a, b);
+  const double p = std::max(a, b);
   if (!(p > 0.0)) return d >= 0.0 ? 1.0 : 0.0;
+  const double m = std::min(a, b) > 1e-12 * p ? std::min(a, b) : 0.0;  // a negligible side: linear
   const double half = 0.5 * (p + m);
   if (d >= half) return 1.0;
   if (d <= -half) return 0.0;
@@ -585,7 +588,9 @@ int preparePatches(const Scene& scene, const Pose& T_c_b, const SensorModel& sen
   int n = 0;
   for (int id = 0; id < scene.patchCount(); ++id) {
     const Patch& patch = scene.patch(id);
-    if (!patch.enabled || !(patch.max_m.x() > patch.min_m.x()) || !(patch.max_m.y() > patch.min_m.y())) continue;
+    if (!patch.enabled || patch.body < 0 || patch.body >= scene.bodyCount() || !(patch.max_m.x() > patch.min_m.x()) ||
+        !(patch.max_m.y() > patch.min_m.y()))
+      continue;
     const Pose T_b_p = scene.patchPose(id);
     const Pose T_c_p = T_c_b * T_b_p;
     const Mat3 r = T_c_p.linear();
@@ -746,7 +751,8 @@ void TileRenderer::tile(int tx, int ty) {
     c.box_valid = (any & kBehind) == 0;
     c.box = b;
     const Texture& tex = pp.patch->texture;
-    const std::uint32_t all_discs = tex.disc_count >= 32 ? ~0u : ((1u << tex.disc_count) - 1u);
+    const int n_discs = std::clamp(tex.disc_count, 0, kMaxDiscsPerPatch);
+    const std::uint32_t all_discs = n_discs >= 32 ? ~0u : ((1u << n_discs) - 1u);
     if (c.box_valid) {
       Line line;
       c.cov = textureOver(tex, b, all_discs, &c.refl, &c.discs, &line);

@@ -9,16 +9,18 @@
 // black dots of section 2.3, the pen marks, the user's dots on the board) and a caller-owned
 // grey raster that multiplies the reflectance (the ink drawn so far).
 //
-// Camera: vgfc::Camera (App. A: K with skew, k1 k2) at pose T_c_b; rays through pixel centres
-// with pixel (0,0)'s centre at (0,0), as project() has it. The nearest hit wins; a patch seen
-// from its invisible side is not there.
+// Camera: vgfc::Camera (App. A, A.1: K with skew, k1 k2) at pose T_c_b; pixel (u, v) is the unit
+// square centred on (u, v), pixel (0,0)'s centre at (0,0) as project() has it. The nearest hit
+// wins; a patch seen from its invisible side is not there.
 //
-// Pixel value: the box-filtered (area-averaged) scene radiance,
+// Pixel value: the scene radiance averaged over the pixel's square (box filter),
 //     grey = gain * reflectance * shading + offset,  shading = ambient + diffuse max(0, -n.l),
 // plus Gaussian sensor noise (a seeded per-frame generator: same seed, same bytes), rounded and
-// saturated to 0..255. Only pixels whose footprint crosses a texture edge or a silhouette are
-// supersampled (N x N sub-samples through the exact pixel-to-plane homography, each texture
-// edge box-filtered analytically inside its sub-sample); uniform regions cost one test.
+// saturated to 0..255. A pixel that one patch covers with a uniform texture costs one test; one
+// straight edge across it (a silhouette over a covering patch, a chessboard line) is integrated
+// exactly; anything else (corners, dots, ink, several edges) is supersampled N x N (default 4)
+// through the exact pixel-to-plane homography, each texture edge and silhouette box-filtered
+// analytically inside its sub-sample, and the hits of a sub-sample composited front to back.
 //
 // Init (constructing a Renderer, building a Scene) may allocate; render() never does.
 #pragma once
@@ -134,6 +136,7 @@ class Scene {
 
   // A new rigid body at T_b_body; its id, or -1 when kMaxBodies exist.
   int addBody(const Pose& T_b_body = Pose::Identity());
+  // Moves a body and every patch on it (body 0, the base, stays where it is).
   void setBodyPose(int body, const Pose& T_b_body);
   const Pose& bodyPose(int body) const { return bodies_[body]; }
   int bodyCount() const { return body_count_; }
@@ -189,17 +192,20 @@ std::uint64_t frameSeed(std::uint64_t run_seed, int camera, std::uint64_t frame)
 enum class RenderStatus { kOk, kBadImage };
 const char* toString(RenderStatus s);
 
+// What the last frame cost: tiles of 16 x 16 pixels filled with one value, pixels of the other
+// tiles computed in one step (uniform, or one straight edge), pixels supersampled.
 struct RenderStats {
-  int constant_tiles = 0;       // tiles filled with one value
-  int uniform_pixels = 0;       // pixels of the other tiles that needed one sample
-  int supersampled_pixels = 0;  // pixels that were supersampled
+  int constant_tiles = 0;
+  int uniform_pixels = 0;
+  int supersampled_pixels = 0;
 };
 
 // Renders one camera. Construct at init; render() allocates nothing.
 class Renderer {
  public:
   // Init (allocates the pixel-corner ray table and the work buffers): an image of at most
-  // kMaxImageWidth x kMaxImageHeight, supersampling N x N (1..16) on edge pixels.
+  // kMaxImageWidth x kMaxImageHeight (else every render() is kBadImage), supersampling N x N
+  // (clamped to 1..16) where a pixel needs it.
   Renderer(const Camera& camera, int width, int height, int supersample = 4);
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

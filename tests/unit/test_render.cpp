@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -182,6 +183,8 @@ TEST(Render, DefaultLevelsMatchTheThesisThreshold) {
             RenderStatus::kOk);
   const int white = img.at(10, 10);
   const int dark = img.at(160, 120);
+  RecordProperty("white_board", white);
+  RecordProperty("black_dot", dark);
   EXPECT_GT(white, 185);
   EXPECT_LT(white, 215);
   EXPECT_GT(dark, 25);
@@ -482,7 +485,9 @@ TEST(Render, BoxSeamsShowNoBackground) {
 
 // ---- distortion --------------------------------------------------------------------------------------
 
-// A straight silhouette edge under strong radial distortion renders where project() puts it.
+// A straight edge under strong radial distortion renders where project() puts it: a silhouette
+// (a dark half-plane in front of a white wall) and a texture edge (the line x = 0 of a chessboard
+// with 1 m squares), both at x_c = 0.12 m, 1 m deep, near the image's right side.
 TEST(Render, DistortedStraightEdgeFollowsProject) {
   Camera cam = thesisCamera();
   cam.k1 = -1.5;  // far stronger than the thesis lens, so that the edge bends by pixels
@@ -490,52 +495,61 @@ TEST(Render, DistortedStraightEdgeFollowsProject) {
   Renderer r(cam, kW, kH);
   GrayImage img(kW, kH);
   const Pose T_c_b = lookAt(Vec3(0, 0, 1), Vec3(1, 0, 1));
-  Scene scene;
-  scene.lighting.diffuse = 0.0;
-  scene.lighting.ambient = 1.0;
-  // A dark half-plane in front of a white wall: its edge x_c = 0.12 m at depth 1 m, near the
-  // image's right side where the distortion bends it most.
-  Patch wall;
-  const Pose T_c_p = makePose(rotationFromAngleAxis(Vec3(M_PI, 0, 0)), Vec3(0, 0, 1.2));
-  wall.T_body_p = T_c_b.inverse() * T_c_p;
-  wall.min_m = Vec2(-2, -2);
-  wall.max_m = Vec2(2, 2);
-  wall.texture.reflectance = 0.9;
-  scene.addPatch(wall);
-  Patch dark = wall;
   const double edge_x = 0.12;
-  dark.T_body_p = T_c_b.inverse() * makePose(rotationFromAngleAxis(Vec3(M_PI, 0, 0)), Vec3(0, 0, 1.0));
-  dark.min_m = Vec2(-2, -2);  // patch x = camera x (the half turn about x keeps x)
-  dark.max_m = Vec2(edge_x, 2);
-  dark.texture.reflectance = 0.1;
-  scene.addPatch(dark);
   const SensorModel sensor = noiseless();
-  ASSERT_EQ(r.render(scene, T_c_b, sensor, 1, img.mutableView()), RenderStatus::kOk);
-  const double lo = sensor.offset + sensor.gain * 0.1, hi = sensor.offset + sensor.gain * 0.9;
-  double worst = 0.0, bend = 0.0;
-  double u_min = 1e9, u_max = -1e9;
-  for (int v = 5; v < kH - 5; ++v) {
-    // The edge point of row v: on the line (edge_x, y, 1), the y whose image row is v.
-    double y0 = -1.0, y1 = 1.0;
-    for (int it = 0; it < 80; ++it) {
-      const double ym = 0.5 * (y0 + y1);
-      (project(cam, Vec3(edge_x, ym, 1.0)).y() < v ? y0 : y1) = ym;
+  for (bool texture : {false, true}) {
+    Scene scene;
+    scene.lighting.diffuse = 0.0;
+    scene.lighting.ambient = 1.0;
+    bool dark_left = true;
+    if (!texture) {
+      Patch wall;
+      wall.T_body_p = T_c_b.inverse() * makePose(rotationFromAngleAxis(Vec3(M_PI, 0, 0)), Vec3(0, 0, 1.2));
+      wall.min_m = Vec2(-2, -2);
+      wall.max_m = Vec2(2, 2);
+      wall.texture.reflectance = 0.9;
+      scene.addPatch(wall);
+      Patch dark = wall;  // patch x = camera x (the half turn about x keeps x)
+      dark.T_body_p = T_c_b.inverse() * makePose(rotationFromAngleAxis(Vec3(M_PI, 0, 0)), Vec3(0, 0, 1.0));
+      dark.max_m = Vec2(edge_x, 2);
+      dark.texture.reflectance = 0.1;
+      scene.addPatch(dark);
+    } else {
+      // Target frame = camera axes moved to (edge_x, -0.5, 1): the line y_t = 0 is out of view,
+      // the image shows squares (-1, 0) (white, left) and (0, 0) (dark, right).
+      Chessboard cb;
+      cb.cols = cb.rows = 1;
+      cb.square_m = 1.0;
+      cb.dark_reflectance = 0.1;
+      scene.addChessboardTarget(0, T_c_b.inverse() * makePose(Mat3::Identity(), Vec3(edge_x, -0.5, 1.0)), cb, 0.9);
+      dark_left = false;
     }
-    const double u_true = project(cam, Vec3(edge_x, 0.5 * (y0 + y1), 1.0)).x();
-    // The rendered edge: dark on the left; the dark area in a window gives its position.
-    const int a = int(u_true) - 6, b = int(u_true) + 6;
-    double dark_area = 0.0;
-    for (int u = a; u <= b; ++u) dark_area += std::clamp((hi - r.noiseFree(u, v)) / (hi - lo), 0.0, 1.0);
-    const double u_edge = a - 0.5 + dark_area;
-    worst = std::max(worst, std::abs(u_edge - u_true));
-    u_min = std::min(u_min, u_true);
-    u_max = std::max(u_max, u_true);
+    ASSERT_EQ(r.render(scene, T_c_b, sensor, 1, img.mutableView()), RenderStatus::kOk);
+    const double lo = sensor.offset + sensor.gain * 0.1, hi = sensor.offset + sensor.gain * 0.9;
+    double worst = 0.0, u_min = 1e9, u_max = -1e9;
+    for (int v = 5; v < kH - 5; ++v) {
+      // The edge point of row v: on the line (edge_x, y, 1), the y whose image row is v.
+      double y0 = -1.0, y1 = 1.0;
+      for (int it = 0; it < 80; ++it) {
+        const double ym = 0.5 * (y0 + y1);
+        (project(cam, Vec3(edge_x, ym, 1.0)).y() < v ? y0 : y1) = ym;
+      }
+      const double u_true = project(cam, Vec3(edge_x, 0.5 * (y0 + y1), 1.0)).x();
+      // The rendered edge: the dark area in a window across it gives its position.
+      const int a = int(u_true) - 6, b = int(u_true) + 6;
+      double dark_area = 0.0;
+      for (int u = a; u <= b; ++u) dark_area += std::clamp((hi - r.noiseFree(u, v)) / (hi - lo), 0.0, 1.0);
+      const double u_edge = dark_left ? a - 0.5 + dark_area : b + 0.5 - dark_area;
+      worst = std::max(worst, std::abs(u_edge - u_true));
+      u_min = std::min(u_min, u_true);
+      u_max = std::max(u_max, u_true);
+    }
+    const std::string kind = texture ? "texture" : "silhouette";
+    RecordProperty("worst_px_" + kind, std::to_string(worst));
+    RecordProperty("bend_px_" + kind, std::to_string(u_max - u_min));
+    EXPECT_GT(u_max - u_min, 2.0) << kind;  // the distortion is visible
+    EXPECT_LT(worst, 0.01) << kind;
   }
-  bend = u_max - u_min;
-  RecordProperty("worst_px", std::to_string(worst));
-  RecordProperty("bend_px", std::to_string(bend));
-  EXPECT_GT(bend, 2.0);  // the distortion is visible
-  EXPECT_LT(worst, 0.01);
 }
 
 // ---- noise and determinism -------------------------------------------------------------------------
@@ -600,6 +614,8 @@ TEST(Render, SensorNoiseHasTheGivenSigmaAndIsDeterministicPerSeed) {
   const double mean = sum / (kW * kH);
   const double sd = std::sqrt(sum2 / (kW * kH) - mean * mean);
   const double expected_sd = std::sqrt(4.0 * 4.0 + 1.0 / 12.0);  // noise plus rounding
+  RecordProperty("mean_grey_levels", std::to_string(mean));
+  RecordProperty("sd_over_expected", std::to_string(sd / expected_sd));
   EXPECT_NEAR(mean, 0.0, 0.02 * sensor.noise_sigma);
   EXPECT_NEAR(sd / expected_sd, 1.0, 0.02);
   ASSERT_EQ(r.render(scene, T_c_b, sensor, 11, b.mutableView()), RenderStatus::kOk);
