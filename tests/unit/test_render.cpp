@@ -167,6 +167,59 @@ TEST(Render, DotCentroidMatchesTheProjectionOfItsCentre) {
   EXPECT_LT(max_err, 0.02);
 }
 
+// The thesis' own dots (2 mm at about 2 m: under one pixel of radius) against a brute-force
+// box filter of the exact dot (128 x 128 point samples a pixel, each unprojected onto the
+// board): the renderer matches the ideal image; the ideal's centroid itself is off the
+// projected centre by the sampling of so small a dot (recorded, not a renderer error).
+TEST(Render, SubPixelDotsMatchTheBoxFilteredIdeal) {
+  test::Rng rng(21);
+  const Camera cam = thesisCamera();
+  Renderer r(cam, kW, kH);
+  GrayImage img(kW, kH);
+  const Pose T_c_b = lookAt(Vec3(0, 0, 2), Vec3(1, 0.2, 0.3));
+  const SensorModel sensor = noiseless();
+  double worst_level = 0.0, worst_centroid_vs_ideal = 0.0, worst_ideal_vs_projection = 0.0;
+  for (int k = 0; k < 12; ++k) {
+    Scene scene;
+    const double z = 2.0;
+    const int id = addFrontoPatch(&scene, T_c_b, z, 2.0, 0.85);
+    const double radius_px = rng.uniform(0.6, 1.5);
+    const Vec2 uv_target(rng.uniform(40, kW - 40), rng.uniform(40, kH - 40));
+    const Vec2 xn = normalise(cam, uv_target);
+    const Vec3 centre_c(xn.x() * z, xn.y() * z, z);
+    const double radius_m = radius_px * z / cam.K(0, 0);
+    scene.patch(id).texture.addDisc(((T_c_b * scene.patchPose(id)).inverse() * centre_c).head<2>(), radius_m, 0.1);
+    ASSERT_EQ(r.render(scene, T_c_b, sensor, 1, img.mutableView()), RenderStatus::kOk);
+    const Vec2 truth = project(cam, centre_c);
+    const double paper = r.noiseFree(int(truth.x()) + 10, int(truth.y()));
+    const double ink = paper - sensor.gain * shadingOf(scene.lighting, scene.patchPose(id).linear().col(2)) * (0.85 - 0.1);
+    const int n = 128;
+    double sr = 0, sru = 0, srv = 0, si = 0, siu = 0, siv = 0;
+    for (int v = int(truth.y()) - 3; v <= int(truth.y()) + 3; ++v)
+      for (int u = int(truth.x()) - 3; u <= int(truth.x()) + 3; ++u) {
+        int inside = 0;
+        for (int b = 0; b < n; ++b)
+          for (int a = 0; a < n; ++a) {
+            const Vec2 x = normalise(cam, Vec2(u - 0.5 + (a + 0.5) / n, v - 0.5 + (b + 0.5) / n));
+            inside += (Vec3(x.x(), x.y(), 1.0) * z - centre_c).norm() < radius_m;  // the plane is z = const
+          }
+        const double ideal = paper + (ink - paper) * inside / double(n * n);
+        const double got = r.noiseFree(u, v);
+        worst_level = std::max(worst_level, std::abs(got - ideal));
+        sr += paper - got, sru += (paper - got) * u, srv += (paper - got) * v;
+        si += paper - ideal, siu += (paper - ideal) * u, siv += (paper - ideal) * v;
+      }
+    const Vec2 rendered(sru / sr, srv / sr), ideal(siu / si, siv / si);
+    worst_centroid_vs_ideal = std::max(worst_centroid_vs_ideal, (rendered - ideal).norm());
+    worst_ideal_vs_projection = std::max(worst_ideal_vs_projection, (ideal - truth).norm());
+  }
+  RecordProperty("worst_grey_levels", std::to_string(worst_level));
+  RecordProperty("worst_centroid_vs_ideal_px", std::to_string(worst_centroid_vs_ideal));
+  RecordProperty("worst_ideal_centroid_vs_projection_px", std::to_string(worst_ideal_vs_projection));
+  EXPECT_LT(worst_level, 1.0);  // the rim of a dot under a pixel wide curves inside a sub-sample
+  EXPECT_LT(worst_centroid_vs_ideal, 0.005);
+}
+
 // The thesis' dark-blob threshold works on the rendered levels: a white board near 200, black
 // dots near 30-40 with the default lighting and sensor.
 TEST(Render, DefaultLevelsMatchTheThesisThreshold) {
