@@ -1,0 +1,281 @@
+#include "vision/blob.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vgfc {
+
+const char* toString(BlobStatus s) {
+  switch (s) {
+    case BlobStatus::kOk: return "ok";
+    case BlobStatus::kBadParams: return "bad blob parameters";
+    case BlobStatus::kEmptyImage: return "empty image";
+    case BlobStatus::kWindowOutsideImage: return "window outside the image";
+    case BlobStatus::kNoContrast: return "no contrast in the window";
+    case BlobStatus::kNoDarkPixel: return "no dark pixel in the window";
+    case BlobStatus::kAtImageBorder: return "blob at the image border";
+    case BlobStatus::kTouchesWindowEdge: return "blob touches the window edge";
+    case BlobStatus::kTooSmall: return "blob too small";
+    case BlobStatus::kTooLarge: return "blob too large";
+    case BlobStatus::kTooWide: return "blob too wide";
+    case BlobStatus::kTooElongated: return "blob too elongated";
+  }
+  return "?";
+}
+
+bool windowAround(const GrayView& image, const Vec2& predicted_px, int size, PixelWindow* w) {
+  *w = PixelWindow{};
+  // Beyond this the prediction is nonsense; the bound also keeps the conversion to int defined.
+  constexpr double kFar = 1e6;
+  if (!predicted_px.allFinite() || std::abs(predicted_px.x()) > kFar || std::abs(predicted_px.y()) > kFar)
+    return false;
+  const int cx = static_cast<int>(std::lround(predicted_px.x()));
+  const int cy = static_cast<int>(std::lround(predicted_px.y()));
+  const int half = size / 2;
+  PixelWindow c;
+  c.x0 = std::max(cx - half, 0);
+  c.y0 = std::max(cy - half, 0);
+  c.x1 = std::min(cx + half + 1, image.width);
+  c.y1 = std::min(cy + half + 1, image.height);
+  if (c.empty()) return false;
+  *w = c;
+  return true;
+}
+
+int otsuThreshold(const std::array<std::uint32_t, 256>& hist) {
+  double total = 0.0, sum_all = 0.0;
+  for (int i = 0; i < 256; ++i) {
+    total += hist[i];
+    sum_all += static_cast<double>(i) * hist[i];
+  }
+  if (total <= 0.0) return 128;
+  // Split "dark = I <= k": maximise w0 w1 (mu0 - mu1)^2. Ties take the middle of the plateau,
+  // so a two-level image splits halfway between its levels.
+  double w0 = 0.0, sum0 = 0.0, best = -1.0;
+  int best_lo = 0, best_hi = 0;
+  for (int k = 0; k < 255; ++k) {
+    w0 += hist[k];
+    sum0 += static_cast<double>(k) * hist[k];
+    const double w1 = total - w0;
+    if (w0 <= 0.0 || w1 <= 0.0) continue;
+    const double d = sum0 / w0 - (sum_all - sum0) / w1;
+    const double between = w0 * w1 * d * d;
+    if (between > best * (1.0 + 1e-12)) {
+      best = between;
+      best_lo = best_hi = k;
+    } else if (between >= best * (1.0 - 1e-12)) {
+      best_hi = k;
+    }
+  }
+  if (best < 0.0) {  // a single grey level: put the threshold at it
+    for (int i = 0; i < 256; ++i)
+      if (hist[i] > 0) return i;
+  }
+  return (best_lo + best_hi) / 2 + 1;
+}
+
+int midpointThreshold(const std::array<std::uint32_t, 256>& hist) {
+  double total = 0.0, sum_all = 0.0;
+  for (int i = 0; i < 256; ++i) {
+    total += hist[i];
+    sum_all += static_cast<double>(i) * hist[i];
+  }
+  if (total <= 0.0) return 128;
+  double t = sum_all / total;
+  for (int iter = 0; iter < 64; ++iter) {
+    const int ti = static_cast<int>(std::ceil(t));  // dark: I < ti
+    double n0 = 0.0, s0 = 0.0;
+    for (int i = 0; i < ti && i < 256; ++i) {
+      n0 += hist[i];
+      s0 += static_cast<double>(i) * hist[i];
+    }
+    const double n1 = total - n0;
+    if (n0 <= 0.0 || n1 <= 0.0) break;
+    const double next = 0.5 * (s0 / n0 + (sum_all - s0) / n1);
+    if (std::abs(next - t) < 0.25) {
+      t = next;
+      break;
+    }
+    t = next;
+  }
+  return std::clamp(static_cast<int>(std::ceil(t)), 1, 255);
+}
+
+ClassLevels classLevels(const std::array<std::uint32_t, 256>& hist, int t) {
+  ClassLevels c;
+  t = std::clamp(t, 0, 256);
+  double s0 = 0.0;
+  for (int i = 0; i < t; ++i) {
+    c.dark_count += hist[i];
+    s0 += static_cast<double>(i) * hist[i];
+  }
+  for (int i = t; i < 256; ++i) c.bright_count += hist[i];
+  if (c.dark_count > 0) c.dark = static_cast<int>(std::lround(s0 / c.dark_count));
+  if (c.bright_count > 0) {
+    const std::uint32_t half = (c.bright_count + 1) / 2;
+    std::uint32_t acc = 0;
+    for (int i = t; i < 256; ++i) {
+      acc += hist[i];
+      if (acc >= half) {
+        c.bright = i;
+        break;
+      }
+    }
+  }
+  return c;
+}
+
+namespace {
+
+bool validParams(const BlobParams& p) {
+  return p.window_size >= 3 && p.window_size <= kMaxWindowSide && p.window_size % 2 == 1 &&
+         p.min_area_px >= 1 && p.max_area_px >= p.min_area_px && p.max_extent_px >= 1 &&
+         p.max_elongation >= 1.0 && p.min_contrast >= 0 &&
+         (p.threshold_mode != ThresholdMode::kFixed || (p.fixed_threshold >= 1 && p.fixed_threshold <= 255));
+}
+
+// Square root of the ratio of the principal second moments of a pixel set, each pixel counted
+// as a unit square (variance 1/12 about its centre) so that single pixels and lines are finite.
+double elongationOf(double n, double sx, double sy, double sxx, double syy, double sxy) {
+  const double mx = sx / n, my = sy / n;
+  const double a = sxx / n - mx * mx + 1.0 / 12.0;
+  const double c = syy / n - my * my + 1.0 / 12.0;
+  const double b = sxy / n - mx * my;
+  const double mean = 0.5 * (a + c);
+  const double dev = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+  const double lo = std::max(mean - dev, 1e-12);
+  return std::sqrt((mean + dev) / lo);
+}
+
+}  // namespace
+
+BlobStatus extractBlob(const GrayView& image, const Vec2& predicted_px, const BlobParams& params,
+                       Blob* blob) {
+  *blob = Blob{};
+  auto fail = [blob](BlobStatus s) { return blob->status = s; };
+  if (!validParams(params)) return fail(BlobStatus::kBadParams);
+  if (image.empty() || image.stride < image.width) return fail(BlobStatus::kEmptyImage);
+  PixelWindow w;
+  if (!windowAround(image, predicted_px, params.window_size, &w)) return fail(BlobStatus::kWindowOutsideImage);
+  blob->window = w;
+
+  // 1. The threshold and the class levels of the window.
+  std::array<std::uint32_t, 256> hist{};
+  for (int y = w.y0; y < w.y1; ++y) {
+    const std::uint8_t* r = image.row(y);
+    for (int x = w.x0; x < w.x1; ++x) ++hist[r[x]];
+  }
+  int t = params.fixed_threshold;
+  if (params.threshold_mode == ThresholdMode::kOtsu) t = otsuThreshold(hist);
+  if (params.threshold_mode == ThresholdMode::kMidpoint) t = midpointThreshold(hist);
+  const ClassLevels levels = classLevels(hist, t);
+  blob->threshold = t;
+  blob->dark_level = levels.dark;
+  blob->bright_level = levels.bright;
+  if (levels.dark_count == 0)
+    return fail(params.threshold_mode == ThresholdMode::kFixed ? BlobStatus::kNoDarkPixel : BlobStatus::kNoContrast);
+  if (levels.bright_count == 0 || levels.bright - levels.dark < params.min_contrast)
+    return fail(BlobStatus::kNoContrast);
+
+  // 2. The dark pixel nearest the prediction (first in scan order on ties).
+  double best = 1e300;
+  for (int y = w.y0; y < w.y1; ++y) {
+    const std::uint8_t* r = image.row(y);
+    const double dy = y - predicted_px.y();
+    for (int x = w.x0; x < w.x1; ++x) {
+      if (r[x] >= t) continue;
+      const double dx = x - predicted_px.x();
+      const double d = dx * dx + dy * dy;
+      if (d < best) {
+        best = d;
+        blob->seed_x = x;
+        blob->seed_y = y;
+      }
+    }
+  }
+  if (blob->seed_x < 0) return fail(BlobStatus::kNoDarkPixel);
+
+  // 3. The 4-connected dark region inside the window: a fixed-capacity work list (each pixel
+  // enters once, when it is marked), no recursion.
+  const int ww = w.width(), wh = w.height();
+  std::array<std::uint8_t, kMaxWindowSide * kMaxWindowSide> mark;  // 0 free, 1 region, 2 ring
+  std::fill_n(mark.begin(), ww * wh, std::uint8_t{0});
+  std::array<std::uint16_t, kMaxWindowSide * kMaxWindowSide> list;
+  int n = 0;
+  auto local = [&](int x, int y) { return (y - w.y0) * ww + (x - w.x0); };
+  list[n++] = static_cast<std::uint16_t>(local(blob->seed_x, blob->seed_y));
+  mark[list[0]] = 1;
+  bool at_window_edge = false, at_image_border = false;
+  double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  int min_x = w.x1, min_y = w.y1, max_x = -1, max_y = -1;
+  for (int i = 0; i < n; ++i) {
+    const int x = w.x0 + list[i] % ww, y = w.y0 + list[i] / ww;
+    const double lx = x - w.x0, ly = y - w.y0;  // window-local keeps the sums small
+    sx += lx, sy += ly, sxx += lx * lx, syy += ly * ly, sxy += lx * ly;
+    min_x = std::min(min_x, x), max_x = std::max(max_x, x);
+    min_y = std::min(min_y, y), max_y = std::max(max_y, y);
+    if (x == 0 || y == 0 || x == image.width - 1 || y == image.height - 1) at_image_border = true;
+    if (x == w.x0 || y == w.y0 || x == w.x1 - 1 || y == w.y1 - 1) at_window_edge = true;
+    const int nx[4] = {x - 1, x + 1, x, x};
+    const int ny[4] = {y, y, y - 1, y + 1};
+    for (int k = 0; k < 4; ++k) {
+      if (nx[k] < w.x0 || nx[k] >= w.x1 || ny[k] < w.y0 || ny[k] >= w.y1) continue;
+      const int j = local(nx[k], ny[k]);
+      if (mark[j] != 0 || image.at(nx[k], ny[k]) >= t) continue;
+      mark[j] = 1;
+      list[n++] = static_cast<std::uint16_t>(j);
+    }
+  }
+  blob->area_px = n;
+  blob->min_x = min_x, blob->min_y = min_y, blob->max_x = max_x, blob->max_y = max_y;
+  blob->elongation = elongationOf(n, sx, sy, sxx, syy, sxy);
+
+  // 4. Sanity limits.
+  if (at_image_border) return fail(BlobStatus::kAtImageBorder);
+  if (at_window_edge) return fail(BlobStatus::kTouchesWindowEdge);
+  if (n < params.min_area_px) return fail(BlobStatus::kTooSmall);
+  if (n > params.max_area_px) return fail(BlobStatus::kTooLarge);
+  if (std::max(max_x - min_x, max_y - min_y) + 1 > params.max_extent_px) return fail(BlobStatus::kTooWide);
+  if (blob->elongation > params.max_elongation) return fail(BlobStatus::kTooElongated);
+
+  // 5. The weighted centroid.
+  double m = 0, mx = 0, my = 0;
+  auto add = [&](int x, int y, double wgt) {
+    m += wgt;
+    mx += wgt * (x - w.x0);
+    my += wgt * (y - w.y0);
+  };
+  const int bright = levels.bright;
+  for (int i = 0; i < n; ++i) {
+    const int x = w.x0 + list[i] % ww, y = w.y0 + list[i] / ww;
+    const int v = image.at(x, y);
+    switch (params.weight) {
+      case CentroidWeight::kCoverage: add(x, y, bright - v); break;
+      case CentroidWeight::kThreshold: add(x, y, t - v); break;
+      case CentroidWeight::kThesis: add(x, y, v); break;
+    }
+  }
+  if (params.weight == CentroidWeight::kCoverage) {
+    // The partly covered pixels around the region (8-neighbours; the region never touches the
+    // window edge here, so they are all inside the window).
+    for (int i = 0; i < n; ++i) {
+      const int x = w.x0 + list[i] % ww, y = w.y0 + list[i] / ww;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int j = local(x + dx, y + dy);
+          if (mark[j] != 0) continue;
+          mark[j] = 2;
+          add(x + dx, y + dy, std::max(bright - static_cast<int>(image.at(x + dx, y + dy)), 0));
+        }
+    }
+  }
+  if (!(m > 0.0)) {  // only the thesis weight of an all-black region can get here
+    m = n, mx = sx, my = sy;
+  }
+  blob->mass = m;
+  blob->centroid_px = Vec2(w.x0 + mx / m, w.y0 + my / m);
+  blob->status = BlobStatus::kOk;
+  return BlobStatus::kOk;
+}
+
+}  // namespace vgfc
