@@ -9,6 +9,7 @@
 #include "support/random.hpp"
 #include "test_vision_rig.hpp"
 #include "vision/grasp_reference.hpp"
+#include "vision/rigid.hpp"
 
 namespace vgfc {
 namespace {
@@ -189,6 +190,44 @@ TEST(GraspBadInput, TooFewCollinearAndNonFinitePoints) {
   const Pose far = s.T_b_o.inverse() * rig.T_c1_b.inverse() * behind.inverse();
   EXPECT_EQ(graspReferencePose(rig, kObject, s.object_image[0], s.object_image[1], 5, far, kGripperDots, 4, y, y2),
             GraspRefStatus::kBehindCamera);
+}
+
+}  // namespace
+}  // namespace vgfc
+
+namespace vgfc {
+namespace {
+
+TEST(RigidFit, RecoversThePoseAndRejectsCollinearModels) {
+  test::Rng rng(7);
+  for (int trial = 0; trial < 100; ++trial) {
+    const int n = rng.integer(3, 12);
+    const Pose truth = rng.pose(1.0);
+    Vec3 model[12], measured[12];
+    for (int i = 0; i < n; ++i) {
+      model[i] = rng.box(0.1);
+      measured[i] = truth * model[i];
+    }
+    Pose t;
+    double rms = 1;
+    ASSERT_TRUE(fitRigidTransform(model, measured, n, &t, &rms));
+    EXPECT_LT(poseDistance(t, truth).translation_m, 1e-12);
+    EXPECT_LT(poseDistance(t, truth).rotation_rad, 1e-11);
+    EXPECT_LT(rms, 1e-12);
+    EXPECT_NEAR(t.linear().determinant(), 1.0, 1e-12);
+  }
+  // Noise: the residual is the noise; a reflection is never returned.
+  const Vec3 model[4] = {Vec3(0, 0, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), Vec3(0.1, 0.1, 0)};
+  Vec3 mirrored[4];
+  for (int i = 0; i < 4; ++i) mirrored[i] = Vec3(-model[i].x(), model[i].y(), model[i].z());
+  Pose t;
+  ASSERT_TRUE(fitRigidTransform(model, mirrored, 4, &t));
+  EXPECT_NEAR(t.linear().determinant(), 1.0, 1e-12);
+  const Vec3 line[3] = {Vec3(0, 0, 0), Vec3(0.1, 0, 0), Vec3(0.3, 0, 0)};
+  EXPECT_FALSE(fitRigidTransform(line, line, 3, &t));
+  EXPECT_FALSE(fitRigidTransform(model, model, 2, &t));
+  Vec3 bad[4] = {model[0], model[1], Vec3(NAN, 0, 0), model[3]};
+  EXPECT_FALSE(fitRigidTransform(model, bad, 4, &t));
 }
 
 }  // namespace
