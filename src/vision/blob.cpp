@@ -43,33 +43,39 @@ bool windowAround(const GrayView& image, const Vec2& predicted_px, int size, Pix
 }
 
 int otsuThreshold(const std::array<std::uint32_t, 256>& hist) {
+  int lo = 0, hi = 255;
+  while (lo < 256 && hist[lo] == 0) ++lo;
+  if (lo == 256) return 128;
+  while (hist[hi] == 0) --hi;
+  if (lo == hi) return lo;  // a single grey level: put the threshold at it
   double total = 0.0, sum_all = 0.0;
-  for (int i = 0; i < 256; ++i) {
+  for (int i = lo; i <= hi; ++i) {
     total += hist[i];
     sum_all += static_cast<double>(i) * hist[i];
   }
-  if (total <= 0.0) return 128;
-  // Split "dark = I <= k": maximise w0 w1 (mu0 - mu1)^2. Ties take the middle of the plateau,
-  // so a two-level image splits halfway between its levels.
-  double w0 = 0.0, sum0 = 0.0, best = -1.0;
-  int best_lo = 0, best_hi = 0;
-  for (int k = 0; k < 255; ++k) {
-    w0 += hist[k];
-    sum0 += static_cast<double>(k) * hist[k];
-    const double w1 = total - w0;
-    if (w0 <= 0.0 || w1 <= 0.0) continue;
-    const double d = sum0 / w0 - (sum_all - sum0) / w1;
-    const double between = w0 * w1 * d * d;
-    if (between > best * (1.0 + 1e-12)) {
-      best = between;
+  // Split "dark = I <= k": maximise the between-class variance, proportional to
+  // (mu_T w0 - sum0)^2 / (w0 w1). It only changes at occupied bins; ties take the middle of
+  // the plateau, so a two-level image splits halfway between its levels.
+  const double mu = sum_all / total;
+  // value = num / den, compared by cross-multiplication (no division in the loop).
+  double w0 = 0.0, sum0 = 0.0, num = 0.0, den = 1.0, best_num = -1.0, best_den = 1.0;
+  int best_lo = lo, best_hi = lo;
+  for (int k = lo; k < hi; ++k) {
+    if (hist[k] != 0) {
+      w0 += hist[k];
+      sum0 += static_cast<double>(k) * hist[k];
+      const double d = mu * w0 - sum0;
+      num = d * d;
+      den = w0 * (total - w0);
+    }
+    const double a = num * best_den, b = best_num * den;
+    if (a > b * (1.0 + 1e-12) || best_num < 0.0) {
+      best_num = num;
+      best_den = den;
       best_lo = best_hi = k;
-    } else if (between >= best * (1.0 - 1e-12)) {
+    } else if (a >= b * (1.0 - 1e-12)) {
       best_hi = k;
     }
-  }
-  if (best < 0.0) {  // a single grey level: put the threshold at it
-    for (int i = 0; i < 256; ++i)
-      if (hist[i] > 0) return i;
   }
   return (best_lo + best_hi) / 2 + 1;
 }
@@ -104,6 +110,7 @@ int midpointThreshold(const std::array<std::uint32_t, 256>& hist) {
 ClassLevels classLevels(const std::array<std::uint32_t, 256>& hist, int t) {
   ClassLevels c;
   t = std::clamp(t, 0, 256);
+  // (Bins are summed whole: 256 additions cost less than finding the occupied range.)
   double s0 = 0.0;
   for (int i = 0; i < t; ++i) {
     c.dark_count += hist[i];

@@ -40,9 +40,12 @@ Vec2 processNoiseDensities(const TrackerModel& m) {
 }
 
 Discretisation discretisationOf(const TrackerModel& m, double dt) {
+  return discretisationOf(m, processNoiseDensities(m), dt);
+}
+
+Discretisation discretisationOf(const TrackerModel& m, const Vec2& q, double dt) {
   const double t = m.time_constant_s;
   const Integrals k = integrals(t, dt);
-  const Vec2 q = processNoiseDensities(m);
   Discretisation d;
   d.A << 1.0, t * k.g1, 0.0, 1.0 - k.g1;
   d.B << dt - t * k.g1, k.g1;
@@ -74,6 +77,7 @@ FeatureTracker::FeatureTracker(const TrackerConfig& config) {
 bool FeatureTracker::configure(const TrackerConfig& config) {
   if (checkConfig(config)[0] != '\0') return false;
   config_ = config;
+  q_ = processNoiseDensities(config.model);
   return true;
 }
 
@@ -133,7 +137,7 @@ void FeatureTracker::propagate(const Track& tr, double t_s, Mat2* x, Mat2* p) co
   double t = tr.t_s;
   auto step = [&](double until, const Vec2& w) {
     if (until <= t) return;
-    const Discretisation d = discretisationOf(config_.model, until - t);
+    const Discretisation d = discretisationOf(config_.model, q_, until - t);
     *x = d.A * *x + d.B * w.transpose();
     *p = d.A * *p * d.A.transpose() + d.Q;
     t = until;

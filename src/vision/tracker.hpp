@@ -50,6 +50,8 @@ struct Discretisation {
   Mat2 Q;
 };
 Discretisation discretisationOf(const TrackerModel& m, double dt_s);
+// The same with the noise densities of processNoiseDensities(m) given.
+Discretisation discretisationOf(const TrackerModel& m, const Vec2& q, double dt_s);
 // The continuous noise densities (q_u px^2/s, q_v px^2/s^3) behind TrackerModel::r1_reference;
 // negative entries mean the reference cannot be met by this model (a bad configuration).
 Vec2 processNoiseDensities(const TrackerModel& m);
@@ -152,6 +154,7 @@ class FeatureTracker {
   void missed(Track* tr, BlobStatus why) const;
 
   TrackerConfig config_;
+  Vec2 q_ = Vec2::Zero();  // processNoiseDensities(config_.model)
   std::array<std::array<Track, kMaxFeaturesPerCamera>, kCameras> tracks_{};
 };
 
