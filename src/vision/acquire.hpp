@@ -15,7 +15,8 @@
 //     the distances of a known 3-D model (the epipolar constraint alone cannot tell apart
 //     points on one epipolar line, which the thesis rig, epipolar lines about horizontal, meets
 //     for dots on a horizontal object), and the model's pose.
-// No allocation: BlobFinder holds its work buffers (about 0.4 MB: construct it at init).
+// No allocation: BlobFinder holds its work buffers (450 KB: construct it at init, not on a
+// thread stack).
 #pragma once
 
 #include <array>

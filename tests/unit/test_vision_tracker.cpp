@@ -25,8 +25,14 @@ TEST(TrackerModel, ThesisNumbersAt15Hz) {
   EXPECT_NEAR(d.Q(1, 1), 10.0, 1e-12);
   EXPECT_NEAR(d.A(0, 1), 0.1 * (1.0 - d.A(1, 1)), 1e-15);  // the exact position row
   EXPECT_NEAR(d.A(0, 1) + d.B(0), 1.0 / 15.0, 1e-15);       // steady state: u += h w
-  std::printf("at 15 Hz: a = %.4f, A12 = %.4f (thesis h = %.4f), Q = [%.3f %.3f; %.3f %.3f]\n", d.A(1, 1),
-              d.A(0, 1), 1.0 / 15.0, d.Q(0, 0), d.Q(0, 1), d.Q(1, 0), d.Q(1, 1));
+  const Vec2 q = processNoiseDensities(m);
+  std::printf("noise densities: q_u = %.3f px^2/s, q_v = %.1f px^2/s^3\n", q.x(), q.y());
+  std::printf("rate_hz  a       A12      B1       Q11      Q12      Q22\n");
+  for (double hz : {15.0, 30.0, 250.0}) {
+    const Discretisation e = discretisationOf(m, 1.0 / hz);
+    std::printf("%6.0f   %.4f  %.5f  %.5f  %.5f  %.5f  %.4f\n", hz, e.A(1, 1), e.A(0, 1), e.B(0), e.Q(0, 0), e.Q(0, 1),
+                e.Q(1, 1));
+  }
 }
 
 // The independent computation: the continuous model dx = F x dt + G w dt + dW, integrated by
