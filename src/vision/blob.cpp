@@ -1,6 +1,7 @@
 #include "vision/blob.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace vgfc {
@@ -42,41 +43,67 @@ bool windowAround(const GrayView& image, const Vec2& predicted_px, int size, Pix
   return true;
 }
 
-int otsuThreshold(const std::array<std::uint32_t, 256>& hist) {
-  int lo = 0, hi = 255;
-  while (lo < 256 && hist[lo] == 0) ++lo;
-  if (lo == 256) return 128;
-  while (hist[hi] == 0) --hi;
-  if (lo == hi) return lo;  // a single grey level: put the threshold at it
-  double total = 0.0, sum_all = 0.0;
-  for (int i = lo; i <= hi; ++i) {
-    total += hist[i];
-    sum_all += static_cast<double>(i) * hist[i];
-  }
-  // Split "dark = I <= k": maximise the between-class variance, proportional to
-  // (mu_T w0 - sum0)^2 / (w0 w1). It only changes at occupied bins; ties take the middle of
-  // the plateau, so a two-level image splits halfway between its levels.
-  const double mu = sum_all / total;
-  // value = num / den, compared by cross-multiplication (no division in the loop).
-  double w0 = 0.0, sum0 = 0.0, num = 0.0, den = 1.0, best_num = -1.0, best_den = 1.0;
-  int best_lo = lo, best_hi = lo;
-  for (int k = lo; k < hi; ++k) {
-    if (hist[k] != 0) {
-      w0 += hist[k];
-      sum0 += static_cast<double>(k) * hist[k];
-      const double d = mu * w0 - sum0;
-      num = d * d;
-      den = w0 * (total - w0);
+namespace {
+// The occupied bins of a histogram as a 256-bit set, visited in increasing order: a window
+// of 225 pixels fills a few dozen of the 256 bins, and the threshold searches below only
+// change at occupied bins.
+struct OccupiedBins {
+  std::array<std::uint64_t, 4> bits{};
+  explicit OccupiedBins(const std::array<std::uint32_t, 256>& hist) {
+    for (int w = 0; w < 4; ++w) {
+      std::uint64_t m = 0;
+      for (int b = 0; b < 64; ++b) m |= static_cast<std::uint64_t>(hist[w * 64 + b] != 0) << b;
+      bits[w] = m;
     }
+  }
+  bool empty() const { return (bits[0] | bits[1] | bits[2] | bits[3]) == 0; }
+  template <class F>
+  void forEach(F&& f) const {  // f(bin) for every occupied bin, ascending
+    for (int w = 0; w < 4; ++w)
+      for (std::uint64_t m = bits[w]; m != 0; m &= m - 1) f(w * 64 + std::countr_zero(m));
+  }
+};
+}  // namespace
+
+int otsuThreshold(const std::array<std::uint32_t, 256>& hist) {
+  const OccupiedBins occ(hist);
+  if (occ.empty()) return 128;
+  double total = 0.0, sum_all = 0.0;
+  int lo = 256, hi = -1;
+  occ.forEach([&](int k) {
+    total += hist[k];
+    sum_all += static_cast<double>(k) * hist[k];
+    lo = std::min(lo, k);
+    hi = k;
+  });
+  if (lo == hi) return lo;  // a single grey level: put the threshold at it
+  // Split "dark = I <= k": maximise the between-class variance, proportional to
+  // (mu_T w0 - sum0)^2 / (w0 w1), compared by cross-multiplication. It is constant from one
+  // occupied bin to the next; ties take the middle of the plateau, so a two-level image splits
+  // halfway between its levels.
+  const double mu = sum_all / total;
+  double w0 = 0.0, sum0 = 0.0, best_num = -1.0, best_den = 1.0;
+  int best_lo = lo, best_hi = lo;
+  bool on_best = false;  // the previous occupied bin's split was (one of) the best
+  occ.forEach([&](int k) {
+    if (on_best) best_hi = k - 1;  // the plateau runs up to this bin
+    if (k == hi) return;
+    w0 += hist[k];
+    sum0 += static_cast<double>(k) * hist[k];
+    const double d = mu * w0 - sum0;
+    const double num = d * d, den = w0 * (total - w0);
     const double a = num * best_den, b = best_num * den;
-    if (a > b * (1.0 + 1e-12) || best_num < 0.0) {
-      best_num = num;
-      best_den = den;
+    if (best_num < 0.0 || a > b * (1.0 + 1e-12)) {
+      best_num = num, best_den = den;
       best_lo = best_hi = k;
+      on_best = true;
     } else if (a >= b * (1.0 - 1e-12)) {
       best_hi = k;
+      on_best = true;
+    } else {
+      on_best = false;
     }
-  }
+  });
   return (best_lo + best_hi) / 2 + 1;
 }
 
@@ -110,24 +137,25 @@ int midpointThreshold(const std::array<std::uint32_t, 256>& hist) {
 ClassLevels classLevels(const std::array<std::uint32_t, 256>& hist, int t) {
   ClassLevels c;
   t = std::clamp(t, 0, 256);
-  // (Bins are summed whole: 256 additions cost less than finding the occupied range.)
+  const OccupiedBins occ(hist);
   double s0 = 0.0;
-  for (int i = 0; i < t; ++i) {
-    c.dark_count += hist[i];
-    s0 += static_cast<double>(i) * hist[i];
-  }
-  for (int i = t; i < 256; ++i) c.bright_count += hist[i];
+  occ.forEach([&](int k) {
+    if (k < t) {
+      c.dark_count += hist[k];
+      s0 += static_cast<double>(k) * hist[k];
+    } else {
+      c.bright_count += hist[k];
+    }
+  });
   if (c.dark_count > 0) c.dark = static_cast<int>(std::lround(s0 / c.dark_count));
   if (c.bright_count > 0) {
     const std::uint32_t half = (c.bright_count + 1) / 2;
     std::uint32_t acc = 0;
-    for (int i = t; i < 256; ++i) {
-      acc += hist[i];
-      if (acc >= half) {
-        c.bright = i;
-        break;
-      }
-    }
+    occ.forEach([&](int k) {
+      if (k < t || c.bright >= 0) return;
+      acc += hist[k];
+      if (acc >= half) c.bright = k;
+    });
   }
   return c;
 }

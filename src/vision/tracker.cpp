@@ -24,7 +24,7 @@ struct Integrals {
 };
 Integrals integrals(double t, double dt) {
   const double g1 = -std::expm1(-dt / t);
-  const double g2 = -std::expm1(-2.0 * dt / t);
+  const double g2 = g1 * (2.0 - g1);  // (1 - E)(1 + E)
   double c = dt - 2.0 * t * g1 + 0.5 * t * g2;
   if (dt < 1e-3 * t) c = dt * dt * dt / (3.0 * t * t);  // the series: the sum above cancels
   return {g1, g2, c};

@@ -49,6 +49,29 @@ void BM_TrackFeatures(benchmark::State& state) {
 }
 BENCHMARK(BM_TrackFeatures);
 
+// The same with the inputs of a 250 Hz loop: between two frames of a camera the tracker
+// integrates the model through 8 input segments per feature.
+void BM_TrackFeaturesTickInputs(benchmark::State& state) {
+  static const GrayImage img[2] = {fourDots(140.4, 110.7, 1), fourDots(180.2, 120.9, 2)};
+  FeatureTracker tr;
+  for (int c = 0; c < kCameras; ++c)
+    for (int i = 0; i < 4; ++i)
+      tr.start(c, i, Vec2((c ? 180.2 : 140.4) + (i % 2 ? 12.3 : -11.8), (c ? 120.9 : 110.7) + (i / 2 ? 9.4 : -8.6)), 0.0);
+  int k = 0;
+  for (auto _ : state) {
+    state.PauseTiming();  // the inputs are set by the ticks, not by the frame work
+    for (int j = 0; j < 8; ++j, ++k)
+      for (int c = 0; c < kCameras; ++c)
+        for (int i = 0; i < 4; ++i) tr.setInput(c, i, Vec2(0.1 * (k % 3), 0.0), k * 0.004);
+    state.ResumeTiming();
+    const double t = k * 0.004;
+    for (int c = 0; c < kCameras; ++c) tr.processFrame(c, img[c].view(), t - 0.002 - 0.001 * c);
+    for (int c = 0; c < kCameras; ++c)
+      for (int i = 0; i < 4; ++i) benchmark::DoNotOptimize(tr.predict(c, i, t).position_px);
+  }
+}
+BENCHMARK(BM_TrackFeaturesTickInputs);
+
 void BM_AcquireFullFrame(benchmark::State& state) {
   static const GrayImage img = fourDots(160.3, 120.6, 3);
   static BlobFinder finder;
