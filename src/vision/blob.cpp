@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 
 namespace vgfc {
 
@@ -47,27 +48,25 @@ namespace {
 // The occupied bins of a histogram as a 256-bit set, visited in increasing order: a window
 // of 225 pixels fills a few dozen of the 256 bins, and the threshold searches below only
 // change at occupied bins.
+static_assert(std::endian::native == std::endian::little, "OccupiedBins reads bytes as a word");
 struct OccupiedBins {
-  std::array<std::uint64_t, 4> bits{};
+  std::array<std::uint8_t, 256> flag;  // 1 where occupied (a form the compiler vectorises)
   explicit OccupiedBins(const std::array<std::uint32_t, 256>& hist) {
-    for (int w = 0; w < 4; ++w) {
-      std::uint64_t m = 0;
-      for (int b = 0; b < 64; ++b) m |= static_cast<std::uint64_t>(hist[w * 64 + b] != 0) << b;
-      bits[w] = m;
-    }
+    for (int k = 0; k < 256; ++k) flag[k] = hist[k] != 0;
   }
-  bool empty() const { return (bits[0] | bits[1] | bits[2] | bits[3]) == 0; }
   template <class F>
   void forEach(F&& f) const {  // f(bin) for every occupied bin, ascending
-    for (int w = 0; w < 4; ++w)
-      for (std::uint64_t m = bits[w]; m != 0; m &= m - 1) f(w * 64 + std::countr_zero(m));
+    for (int i = 0; i < 256; i += 8) {
+      std::uint64_t word;
+      std::memcpy(&word, flag.data() + i, 8);  // little-endian: byte j is bin i + j
+      for (; word != 0; word &= word - 1) f(i + std::countr_zero(word) / 8);
+    }
   }
 };
 }  // namespace
 
 int otsuThreshold(const std::array<std::uint32_t, 256>& hist) {
   const OccupiedBins occ(hist);
-  if (occ.empty()) return 128;
   double total = 0.0, sum_all = 0.0;
   int lo = 256, hi = -1;
   occ.forEach([&](int k) {
@@ -76,6 +75,7 @@ int otsuThreshold(const std::array<std::uint32_t, 256>& hist) {
     lo = std::min(lo, k);
     hi = k;
   });
+  if (hi < 0) return 128;   // empty
   if (lo == hi) return lo;  // a single grey level: put the threshold at it
   // Split "dark = I <= k": maximise the between-class variance, proportional to
   // (mu_T w0 - sum0)^2 / (w0 w1), compared by cross-multiplication. It is constant from one
