@@ -135,9 +135,16 @@ void FeatureTracker::propagate(const Track& tr, double t_s, Mat2* x, Mat2* p) co
   *x = tr.x;
   *p = tr.p;
   double t = tr.t_s;
+  // Inputs come at every control tick, so most segments have the same length: their
+  // discretisation is computed once (lengths within 1 ps count as equal).
+  Discretisation d;
+  double d_dt = -1.0;
   auto step = [&](double until, const Vec2& w) {
     if (until <= t) return;
-    const Discretisation d = discretisationOf(config_.model, q_, until - t);
+    if (!(std::abs(until - t - d_dt) < 1e-12)) {
+      d_dt = until - t;
+      d = discretisationOf(config_.model, q_, d_dt);
+    }
     *x = d.A * *x + d.B * w.transpose();
     *p = d.A * *p * d.A.transpose() + d.Q;
     t = until;
