@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <functional>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
@@ -186,7 +187,7 @@ TEST(StereoMatch, MatchesShuffledPointsWithDistractors) {
   test::Rng rng(5);
   const StereoRig rig = test::thesisRig();
   const Mat3 facing = facingCamera1(rig);  // patch axes along camera 1's x and y
-  int unflagged = 0, right_total = 0;
+  int unflagged = 0, right_total = 0, wrong_total = 0;
   for (int trial = 0; trial < 50; ++trial) {
     const Vec3 centre = test::visiblePoint(rig, rng, 1.8, 2.2, 60);
     Vec3 x[6];
@@ -213,12 +214,15 @@ TEST(StereoMatch, MatchesShuffledPointsWithDistractors) {
         EXPECT_LT((pr.X_b - x[pr.i1]).norm(), 0.003);
       } else if (pr.i1 < 6) {
         EXPECT_GT(pr.alternatives, 0) << "a wrong pair must be flagged";
+        ++wrong_total;
       }
       unflagged += pr.alternatives == 0;
     }
     EXPECT_GE(right, 4) << "trial " << trial;  // a distractor on an epipolar line can take one
     right_total += right;
   }
+  std::printf("facing patches: %d of 300 true pairs found, %d wrong pairs (all flagged), %d pairs unflagged\n",
+              right_total, wrong_total, unflagged);
   EXPECT_GE(right_total, 295);
   EXPECT_GT(unflagged, 200);
 }
