@@ -12,9 +12,9 @@
 //     calibrated rig, with the triangulated depth in range in both cameras;
 //   - acquirePattern: both images, the stereo matches, then the n pairs of most similar size;
 //   - acquireModel: both images, then the labelled stereo pairs whose triangulated points fit
-//     the distances of a known 3-D model (the epipolar constraint alone cannot tell apart
-//     points on one epipolar line, which the thesis rig, epipolar lines about horizontal, meets
-//     for dots on a horizontal object), and the model's pose.
+//     the distances of a known 3-D model, and the model's pose (the epipolar constraint alone
+//     cannot tell apart points on one epipolar line: on the thesis rig, whose epipolar lines
+//     are about horizontal, that happens to dots at one height on a horizontal object).
 // No allocation: BlobFinder holds its work buffers (450 KB: construct it at init, not on a
 // thread stack).
 #pragma once

@@ -160,14 +160,14 @@ ClassLevels classLevels(const std::array<std::uint32_t, 256>& hist, int t) {
   return c;
 }
 
-namespace {
-
-bool validParams(const BlobParams& p) {
+bool validBlobParams(const BlobParams& p) {
   return p.window_size >= 3 && p.window_size <= kMaxWindowSide && p.window_size % 2 == 1 &&
          p.min_area_px >= 1 && p.max_area_px >= p.min_area_px && p.max_extent_px >= 1 &&
          p.max_elongation >= 1.0 && p.min_contrast >= 0 &&
          (p.threshold_mode != ThresholdMode::kFixed || (p.fixed_threshold >= 1 && p.fixed_threshold <= 255));
 }
+
+namespace {
 
 // Square root of the ratio of the principal second moments of a pixel set, each pixel counted
 // as a unit square (variance 1/12 about its centre) so that single pixels and lines are finite.
@@ -188,7 +188,7 @@ BlobStatus extractBlob(const GrayView& image, const Vec2& predicted_px, const Bl
                        Blob* blob) {
   *blob = Blob{};
   auto fail = [blob](BlobStatus s) { return blob->status = s; };
-  if (!validParams(params)) return fail(BlobStatus::kBadParams);
+  if (!validBlobParams(params)) return fail(BlobStatus::kBadParams);
   if (image.empty() || image.stride < image.width) return fail(BlobStatus::kEmptyImage);
   PixelWindow w;
   if (!windowAround(image, predicted_px, params.window_size, &w)) return fail(BlobStatus::kWindowOutsideImage);

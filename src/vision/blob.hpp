@@ -94,6 +94,9 @@ struct Blob {
   int dark_level = 0, bright_level = 0;  // class levels of the window
 };
 
+// True if the parameters are usable (extractBlob returns kBadParams otherwise).
+bool validBlobParams(const BlobParams& p);
+
 // Extracts the blob nearest predicted_px in a window around it. Returns blob->status.
 BlobStatus extractBlob(const GrayView& image, const Vec2& predicted_px, const BlobParams& params,
                        Blob* blob);

@@ -64,9 +64,7 @@ const char* checkConfig(const TrackerConfig& c) {
   if (!(c.initial_velocity_std_px_s >= 0.0) || !std::isfinite(c.initial_velocity_std_px_s)) return "initial velocity std must be >= 0";
   if (!(c.max_area_ratio >= 1.0)) return "max_area_ratio must be >= 1";
   if (!(c.min_separation_px >= 0.0)) return "min_separation_px must be >= 0";
-  Blob probe;
-  const std::uint8_t px = 0;
-  if (extractBlob(GrayView{&px, 1, 1, 1}, Vec2::Zero(), c.blob, &probe) == BlobStatus::kBadParams) return "bad blob parameters";
+  if (!validBlobParams(c.blob)) return "bad blob parameters";
   return "";
 }
 

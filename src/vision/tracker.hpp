@@ -96,6 +96,7 @@ struct FeatureEstimate {
 
 class FeatureTracker {
  public:
+  // An unusable configuration (checkConfig) leaves the defaults in place.
   explicit FeatureTracker(const TrackerConfig& config = TrackerConfig{});
   // Replaces the configuration (tracks stay); false, and nothing changes, if it is unusable.
   bool configure(const TrackerConfig& config);

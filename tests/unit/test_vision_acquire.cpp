@@ -338,8 +338,14 @@ TEST(AcquireModel, LabelsAnAsymmetricFlatPatternAndFindsItsPose) {
       test::renderDots(s, img[k].mutableView(), &rng.engine(), 2.0);
     }
     AcquiredModel a;
+    heap::Probe probe;
     acquireModel(&finder(), img[0].view(), img[1].view(), rig, model, 4, AcquireParams{}, StereoMatchParams{},
                  ModelMatchParams{}, &a);
+    AcquiredPattern pat;
+    acquirePattern(&finder(), img[0].view(), img[1].view(), rig, 4, AcquireParams{}, StereoMatchParams{}, &pat);
+    if (heap::counting()) {
+      EXPECT_EQ(probe.count(), 0u);
+    }
     if (a.candidates[0] < 7 || a.candidates[1] < 7) continue;  // dots overlapping in a random scene
     ++ok;
     ASSERT_TRUE(a.ok) << "trial " << trial;
