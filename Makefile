@@ -10,12 +10,16 @@
 #
 # Boards are discovered from board/*/board.mk: adding a board is adding a folder.
 # Layout of the outputs:
-#   build/obj/...            release objects (src, hal, board, tools), shared by every board
+#   build/obj/...            the objects (src, hal, board, tools), shared by every board
 #   build/lib/libvgfc.a      the controller (src/), hardware-free
 #   build/<board>/vgfc       the firmware of one board
 #   build/tools/vgfc-*       host tools
-#   build/test/...           test-flavour objects and test binaries (VGFC_TEST_BUILD)
+#   build/test/...           the tests' own objects and binaries (VGFC_TEST_BUILD)
 #   build/bench/vgfc-bench   the benchmarks
+#
+# One flavour of objects: the tests link the very objects the cell runs. The firmware keeps
+# its assertions (an assertion failure ends the process, and the drives stop on the lost
+# heartbeat), so there is no separate release build to drift from what was tested.
 
 BOARD ?= sim
 BOARDS := $(sort $(patsubst board/%/board.mk,%,$(wildcard board/*/board.mk)))
@@ -42,7 +46,9 @@ WARN := -Wall -Wextra -Wpedantic -Wshadow -Werror -Wno-maybe-uninitialized
 SYSINC := -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
 CPPFLAGS_ALL := -Isrc -I. $(SYSINC)
 CXXFLAGS_ALL := -std=c++20 -O2 -g -fno-omit-frame-pointer $(WARN) -MMD -MP
-RELEASE_FLAGS := -DNDEBUG -DEIGEN_NO_DEBUG
+# EIGEN_RUNTIME_NO_MALLOC lets a test forbid Eigen allocations in a scope; it costs nothing unless
+# a scope does. VGFC_TEST_BUILD (tests only) turns the process-wide allocation counter on.
+OBJ_FLAGS := -DEIGEN_RUNTIME_NO_MALLOC
 TEST_FLAGS := -DVGFC_TEST_BUILD -DEIGEN_RUNTIME_NO_MALLOC
 
 OPENCV_LIBS := -lopencv_calib3d -lopencv_imgproc -lopencv_imgcodecs -lopencv_core
@@ -89,11 +95,11 @@ tools: $(TOOL_BINS)
 boards:
 	@echo $(BOARDS)
 
-# ---- release objects ----------------------------------------------------------------------
+# ---- objects -----------------------------------------------------------------------
 build/obj/%.o: %.cpp
 	@mkdir -p $(@D)
 	$(call say,CXX,$<)
-	$(Q)$(CXX) $(CPPFLAGS_ALL) $(RELEASE_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
+	$(Q)$(CXX) $(CPPFLAGS_ALL) $(OBJ_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
 
 $(CORE_LIB): $(call obj,$(CORE_SRCS))
 	@mkdir -p $(@D)
@@ -126,22 +132,24 @@ build/test/obj/%.o: %.cpp
 	$(call say,CXX-T,$<)
 	$(Q)$(CXX) $(CPPFLAGS_ALL) -Itests $(TEST_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
 
-$(TEST_LIB): $(call tobj,$(CORE_SRCS) $(call hal_srcs,$(HAL_PARTS)) $(TEST_SUPPORT_SRCS))
+# The test support code; the controller and the HAL come from the shared libraries.
+$(TEST_LIB): $(call tobj,$(TEST_SUPPORT_SRCS))
 	@mkdir -p $(@D)
 	@rm -f $@
 	$(call say,AR,$@)
 	$(Q)ar rcs $@ $^
 
+TEST_LINK := $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(HOSTHAL_LIB) $(CORE_LIB)
 TEST_LDLIBS := -Wl,--as-needed $(OPENCV_LIBS) -ldc1394 -lgtest -lgtest_main $(LDLIBS_ALL)
-build/test/unit/%: build/test/obj/tests/unit/%.o $(call tobj,$(HEAP_SRC)) $(TEST_LIB)
+build/test/unit/%: build/test/obj/tests/unit/%.o $(TEST_LINK)
 	@mkdir -p $(@D)
 	$(call say,LINK,$@)
-	$(Q)$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
+	$(Q)$(CXX) -o $@ $< $(TEST_LINK) $(TEST_LDLIBS)
 
-build/test/integration/%: build/test/obj/tests/integration/%.o $(call tobj,$(HEAP_SRC)) $(TEST_LIB)
+build/test/integration/%: build/test/obj/tests/integration/%.o $(TEST_LINK)
 	@mkdir -p $(@D)
 	$(call say,LINK,$@)
-	$(Q)$(CXX) -o $@ $< $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(TEST_LDLIBS)
+	$(Q)$(CXX) -o $@ $< $(TEST_LINK) $(TEST_LDLIBS)
 
 tests: $(UNIT_BINS) $(INTEG_BINS)
 

@@ -5,7 +5,7 @@
 #include <ctime>
 #include <dc1394/dc1394.h>
 
-#include "vision/uyvy.hpp"
+#include "vision/yuv.hpp"
 
 namespace vgfc::hal {
 namespace {
@@ -153,7 +153,7 @@ CameraStatus Dc1394Camera::grab(Frame* out) {
   const bool ok = !corrupt && newest->size[0] == static_cast<std::uint32_t>(config_.width) &&
                   newest->size[1] == static_cast<std::uint32_t>(config_.height) &&
                   uyvyToY8(newest->image, config_.width, config_.height, static_cast<int>(newest->stride),
-                           image_.mutableView());
+                           image_.mutableView()) == YuvStatus::kOk;
   const std::uint64_t stamp_us = newest->timestamp;
   dc1394_capture_enqueue(cam_, newest);
   if (!ok) return CameraStatus::kError;

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "hal/sim/render.hpp"
-#include "hal/sim/uyvy.hpp"
+#include "vision/yuv.hpp"
 #include "math/pose.hpp"
 #include "math/rotation.hpp"
 
@@ -127,9 +127,9 @@ BENCHMARK(BM_RenderFrameWithTarget)->Unit(benchmark::kMillisecond)->Repetitions(
 void BM_Y8ToUyvy(benchmark::State& state) {
   GrayImage img(320, 240);
   img.fill(100);
-  std::vector<std::uint8_t> out(uyvyRowBytes(320) * 240);
+  std::vector<std::uint8_t> out(640 * 240);
   for (auto _ : state) {
-    y8ToUyvy(img.view(), out.data(), uyvyRowBytes(320), out.size());
+    y8ToUyvy(img.view(), out.data(), 640);
     benchmark::DoNotOptimize(out.data());
   }
 }

@@ -17,7 +17,7 @@
 #include "base/heap.hpp"
 #include "camera/pinhole.hpp"
 #include "hal/sim/render.hpp"
-#include "hal/sim/uyvy.hpp"
+#include "vision/yuv.hpp"
 #include "math/pose.hpp"
 #include "math/rotation.hpp"
 #include "support/random.hpp"
@@ -828,9 +828,9 @@ TEST(Render, UyvyLayoutIsIidc) {
   GrayImage img(8, 3);
   for (int y = 0; y < 3; ++y)
     for (int x = 0; x < 8; ++x) img.at(x, y) = static_cast<std::uint8_t>(rng.integer(0, 255));
-  const std::size_t stride = 20;  // padded rows
+  const int stride = 20;  // padded rows
   std::vector<std::uint8_t> buf(stride * 3, 0xAB);
-  ASSERT_TRUE(y8ToUyvy(img.view(), buf.data(), stride, buf.size()));
+  ASSERT_EQ(y8ToUyvy(img.view(), buf.data(), stride), YuvStatus::kOk);
   for (int y = 0; y < 3; ++y) {
     for (int x = 0; x < 8; x += 2) {
       const std::uint8_t* q = &buf[y * stride + 2 * x];
@@ -839,16 +839,14 @@ TEST(Render, UyvyLayoutIsIidc) {
       EXPECT_EQ(q[2], 128);  // V
       EXPECT_EQ(q[3], img.at(x + 1, y));
     }
-    for (std::size_t k = 16; k < stride; ++k) EXPECT_EQ(buf[y * stride + k], 0xAB);  // padding untouched
+    for (int k = 16; k < stride; ++k) EXPECT_EQ(buf[y * stride + k], 0xAB);  // padding untouched
   }
   // Back to Y8 the way the controller does it: every odd byte.
   for (int y = 0; y < 3; ++y)
     for (int x = 0; x < 8; ++x) EXPECT_EQ(buf[y * stride + 2 * x + 1], img.at(x, y));
-  EXPECT_EQ(uyvyRowBytes(320) * 240, 153600u);  // the DFW-V300's 320x240 frame
   GrayImage odd(7, 2);
-  EXPECT_FALSE(y8ToUyvy(odd.view(), buf.data(), stride, buf.size()));
-  EXPECT_FALSE(y8ToUyvy(img.view(), buf.data(), 15, buf.size()));
-  EXPECT_FALSE(y8ToUyvy(img.view(), buf.data(), stride, stride * 2));
+  EXPECT_EQ(y8ToUyvy(odd.view(), buf.data(), stride), YuvStatus::kBadSize);
+  EXPECT_EQ(y8ToUyvy(img.view(), buf.data(), 15), YuvStatus::kStrideTooSmall);
 }
 
 TEST(Render, RejectsAWrongImageSize) {
@@ -876,13 +874,13 @@ TEST(Render, NoAllocationPerFrame) {
   const int body = t.scene.addBody(T_c_b.inverse() * makePose(Mat3::Identity(), Vec3(0.05, 0.05, 0.45)));
   t.scene.addBox(body, Pose::Identity(), Vec3(0.05, 0.05, 0.05), box);
   GrayImage img(kW, kH);
-  std::vector<std::uint8_t> uyvy(uyvyRowBytes(kW) * kH);
+  std::vector<std::uint8_t> uyvy(static_cast<std::size_t>(2 * kW) * kH);
   heap::Probe probe;
   for (int k = 0; k < 3; ++k) {
     ink.stamp(Vec2(0.001 * k, 0.0), 0.001, 30);
     t.scene.setBodyPose(body, t.scene.bodyPose(body) * makePose(rotationFromAngleAxis(Vec3(0, 0, 0.1)), Vec3::Zero()));
     ASSERT_EQ(r.render(t.scene, T_c_b, SensorModel{}, frameSeed(1, 0, k), img.mutableView()), RenderStatus::kOk);
-    ASSERT_TRUE(y8ToUyvy(img.view(), uyvy.data(), uyvyRowBytes(kW), uyvy.size()));
+    ASSERT_EQ(y8ToUyvy(img.view(), uyvy.data(), 2 * kW), YuvStatus::kOk);
   }
   EXPECT_EQ(probe.count(), 0u);
 }
