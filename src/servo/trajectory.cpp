@@ -65,8 +65,11 @@ TrajectoryStatus trajectoryStep(const Irb2000& robot, const Joints& q_now, const
     return out->status = TrajectoryStatus::kInvalidInput;
   }
 
+  // The first attempt uses the screw as it is; each further one scales it by margin / ratio of
+  // the last (the joint speeds are nearly linear in the screw over one sample).
+  constexpr int kAttempts = 3;
   double scale = 1.0;
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
     const Vec6 s = scale * screw;
     const Pose target = applyScrew(out->t_b_g_now, s, h);  // (2.26)-(2.30)
     Joints q_next;
@@ -83,7 +86,7 @@ TrajectoryStatus trajectoryStep(const Irb2000& robot, const Joints& q_now, const
       out->screw_scale = scale;
       return out->status = attempt == 0 ? TrajectoryStatus::kOk : TrajectoryStatus::kSpeedScaled;
     }
-    scale = config.speed_margin / out->speed_ratio;
+    scale *= config.speed_margin / out->speed_ratio;
     if (scale < config.min_screw_scale) break;
   }
   return out->status = TrajectoryStatus::kTooFast;

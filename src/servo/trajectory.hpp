@@ -6,9 +6,9 @@
 //
 // Limits: the target must have an IK solution within the joint limits, and the segment's joint
 // speeds must be within the robot's. A step that is too fast (the screw asks more than the
-// joints can give, near a singularity for instance) is retried once with the whole screw
-// scaled down to fit (direction kept) if that needs a factor no smaller than min_screw_scale;
-// otherwise, and whenever IK fails, it is refused: the segment holds j(t) with zero velocity
+// joints can give, near a singularity for instance) is retried (at most twice) with the whole
+// screw scaled down to fit (direction kept) if that needs a factor no smaller than
+// min_screw_scale; otherwise, and whenever IK fails, it is refused: the segment holds j(t) with zero velocity
 // and the status says why. A refused step never becomes a jump. Nothing allocates.
 #pragma once
 

@@ -69,21 +69,23 @@ inline constexpr double kWorkYHalf = 0.12;
 inline constexpr double kWorkZMin = 1.07, kWorkZMax = 1.23;
 inline constexpr double kWorkYawMax = 0.6;
 
-// The gripper pointing down (z_g = -z_b) turned by yaw about the vertical: R = Rz(yaw) Rx(pi).
+// The gripper pointing down (z_g = -z_b) turned by yaw about the vertical: R = Rz(yaw) Ry(pi).
+// At yaw 0 its x axis points back at the robot (x_g = -x_b), which the IRB 2000 reaches with
+// q6 ~ 0 (docs/robot.md), so the yaw has J6's whole +-200 deg around it.
 inline Pose pointingDown(const Vec3& p_b_g, double yaw_rad) {
-  const Mat3 r = rotationFromAngleAxis(Vec3(0, 0, yaw_rad)) * rotationFromAngleAxis(Vec3(M_PI, 0, 0));
+  const Mat3 r = rotationFromAngleAxis(Vec3(0, 0, yaw_rad)) * rotationFromAngleAxis(Vec3(0, M_PI, 0));
   return makePose(r, p_b_g);
 }
 
-// The four dots on the gripper's front face x_g = +35 mm (facing the cameras at yaw 0), a 40 mm
-// square 60-100 mm above the tool centre point (z_g points down the tool).
+// The four dots on the gripper's front face x_g = -35 mm (facing the cameras, along +x_b, at
+// yaw 0), a 40 mm square 60-100 mm above the tool centre point (z_g points down the tool).
 inline GripperPoints gripperDots() {
   GripperPoints g;
   g.count = 4;
-  g.p_g[0] = Vec3(0.035, -0.020, -0.060);
-  g.p_g[1] = Vec3(0.035, 0.020, -0.060);
-  g.p_g[2] = Vec3(0.035, 0.020, -0.100);
-  g.p_g[3] = Vec3(0.035, -0.020, -0.100);
+  g.p_g[0] = Vec3(-0.035, -0.020, -0.060);
+  g.p_g[1] = Vec3(-0.035, 0.020, -0.060);
+  g.p_g[2] = Vec3(-0.035, 0.020, -0.100);
+  g.p_g[3] = Vec3(-0.035, -0.020, -0.100);
   return g;
 }
 
