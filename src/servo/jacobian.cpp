@@ -65,7 +65,6 @@ JacobianStatus stereoJacobian(const StereoRig& rig, const Vec3& p_b_g, std::span
   }
 
   const Pose t_c_b[2] = {rig.T_c_b(0), rig.T_c_b(1)};
-  const Mat6 m_c[2] = {cameraTwist(t_c_b[0], p_b_g), cameraTwist(t_c_b[1], p_b_g)};
   const Mat3 r_c2_c1 = rig.T_c1_c2.linear().transpose();
 
   const int rows2 = out->cam2_rows_per_point;
@@ -79,13 +78,25 @@ JacobianStatus stereoJacobian(const StereoRig& rig, const Vec3& p_b_g, std::span
       out->status = JacobianStatus::kBehindCamera;
       return out->status;
     }
-    out->J.middleRows<2>(2 * i) = pointInteraction(rig.cam[0], x_c1) * m_c[0];  // (2.18), camera 1
-    const Mat26 j2 = pointInteraction(rig.cam[1], x_c2) * m_c[1];               // (2.18), camera 2
+    // L(X_c) M_c of (2.16)-(2.18), multiplied out: with P = d(u, v)/dX_c and d = X_b - p_b_g,
+    // X_c_dot = R_c_b (v + w x d), so the two rows are P R_c_b [I, -S(d)] (pointInteraction()
+    // times cameraTwist() is the same product; the tests compare them).
+    const Vec3 d = x_b[i] - p_b_g;
+    const Mat23 p1 = projectionJacobian(rig.cam[0], x_c1);
+    const Mat23 p2 = projectionJacobian(rig.cam[1], x_c2);
+    const Mat23 a1 = p1 * t_c_b[0].linear();
+    const Mat23 a2 = p2 * t_c_b[1].linear();
+    Eigen::Matrix<double, 2, 6> j2;
+    out->J.block<2, 3>(2 * i, 0) = a1;
+    j2.leftCols<3>() = a2;
+    for (int r = 0; r < 2; ++r) {  // -a^T S(d) = (d x a)^T
+      out->J.block<1, 3>(2 * i + r, 3) = d.cross(Vec3(a1.row(r).transpose())).transpose();
+      j2.block<1, 3>(r, 3) = d.cross(Vec3(a2.row(r).transpose())).transpose();
+    }
 
     Mat2 basis = Mat2::Identity();
     if (redundancy == Redundancy::kEpipolar) {
       // Camera 1's ray through the point, seen from camera 2: its image is the epipolar line.
-      const Mat23 p2 = projectionJacobian(rig.cam[1], x_c2);
       const Vec3 ray = r_c2_c1 * x_c1;
       const Vec2 e = p2 * ray;
       if (e.norm() > 1e-9 * p2.norm() * ray.norm()) {
@@ -96,8 +107,11 @@ JacobianStatus stereoJacobian(const StereoRig& rig, const Vec3& p_b_g, std::span
       }
     }
     out->cam2_basis[i] = basis;
-    const Eigen::Matrix<double, 2, 6> j2b = basis * j2;
-    out->J.middleRows(2 * n + rows2 * i, rows2) = j2b.topRows(rows2);
+    if (rows2 == 2) {
+      out->J.middleRows<2>(2 * n + 2 * i) = basis * j2;
+    } else {
+      out->J.row(2 * n + i) = basis.row(0) * j2;
+    }
   }
   out->points = n;
   out->status = status;

@@ -47,6 +47,12 @@ TrajectoryStatus fromIk(IkStatus s) {
 
 TrajectoryStatus trajectoryStep(const Irb2000& robot, const Joints& q_now, const Vec6& screw,
                                 const TrajectoryConfig& config, TrajectoryStep* out) {
+  const Pose t_b_g_now = q_now.allFinite() ? robot.forward(q_now) : Pose::Identity();
+  return trajectoryStep(robot, q_now, t_b_g_now, screw, config, out);
+}
+
+TrajectoryStatus trajectoryStep(const Irb2000& robot, const Joints& q_now, const Pose& t_b_g_now,
+                                const Vec6& screw, const TrajectoryConfig& config, TrajectoryStep* out) {
   const double h = config.period_s;
   out->screw.setZero();
   out->screw_scale = 0.0;
@@ -58,10 +64,10 @@ TrajectoryStatus trajectoryStep(const Irb2000& robot, const Joints& q_now, const
     return out->status = TrajectoryStatus::kInvalidInput;
   }
   out->segment = JointSegment::hold(q_now, std::isfinite(h) && h > 0.0 ? h : 0.0);
-  out->t_b_g_now = robot.forward(q_now);
-  out->t_b_g_target = out->t_b_g_now;
-  if (!(h > 0.0) || !std::isfinite(h) || !screw.allFinite() || !(config.min_screw_scale > 0.0) ||
-      !(config.speed_margin > 0.0 && config.speed_margin <= 1.0)) {
+  out->t_b_g_now = t_b_g_now;
+  out->t_b_g_target = t_b_g_now;
+  if (!(h > 0.0) || !std::isfinite(h) || !screw.allFinite() || !t_b_g_now.matrix().allFinite() ||
+      !(config.min_screw_scale > 0.0) || !(config.speed_margin > 0.0 && config.speed_margin <= 1.0)) {
     return out->status = TrajectoryStatus::kInvalidInput;
   }
 

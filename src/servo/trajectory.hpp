@@ -62,5 +62,10 @@ struct TrajectoryStep {
 // One trajectory step from the joints q_now for the screw.
 TrajectoryStatus trajectoryStep(const Irb2000& robot, const Joints& q_now, const Vec6& screw,
                                 const TrajectoryConfig& config, TrajectoryStep* out);
+// The same with T_b_g(t) = robot.forward(q_now) already at hand (the servo's Jacobian needs it):
+// one forward kinematics less. A pose that is not FK(q_now) makes an IK step far from q_now,
+// which the speed check refuses.
+TrajectoryStatus trajectoryStep(const Irb2000& robot, const Joints& q_now, const Pose& t_b_g_now,
+                                const Vec6& screw, const TrajectoryConfig& config, TrajectoryStep* out);
 
 }  // namespace vgfc

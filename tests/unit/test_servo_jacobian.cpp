@@ -154,6 +154,29 @@ TEST(ServoJacobian, CameraTwistIsTheToolPointMotion) {
   }
 }
 
+// The stacked rows are L(X_c) M_c of (2.18): pointInteraction() times cameraTwist() per camera.
+TEST(ServoJacobian, StackIsInteractionTimesTwist) {
+  test::Rng rng(509);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Vec3 centre(1.0, 0.0, 1.0);
+    const StereoRig rig = randomRig(rng, centre, trial % 2 == 1);
+    const Pose t_b_g = makePose(rng.rotation(), centre + rng.box(0.1));
+    const GripperPoints g = randomPoints(rng, 1 + trial % kMaxServoPoints);
+    StereoJacobian jac;
+    ASSERT_EQ(stereoJacobian(rig, t_b_g, g, Redundancy::kNone, &jac), JacobianStatus::kOk);
+    const int n = g.count;
+    for (int k = 0; k < 2; ++k) {
+      const Pose t_c_b = rig.T_c_b(k);
+      const Mat6 m = cameraTwist(t_c_b, t_b_g.translation());
+      for (int i = 0; i < n; ++i) {
+        const Mat26 expected = pointInteraction(rig.cam[k], t_c_b * (t_b_g * g.p_g[i])) * m;
+        const Mat26 got = jac.J.middleRows<2>(2 * n * k + 2 * i);
+        EXPECT_LT((got - expected).norm(), 1e-12 * expected.norm());
+      }
+    }
+  }
+}
+
 // The core requirement: the analytic Jacobian of every DOF variant and of the plane-constrained
 // law equals finite differences of the stacked projections through applyScrew, to 1e-6
 // relative, for random rigs (with and without distortion), poses, point counts and every

@@ -198,6 +198,17 @@ TEST(Trajectory, UnreachableOutsideLimitsAndBadInputAreRefused) {
   bad.period_s = 0.0;
   EXPECT_EQ(trajectoryStep(robot, q, Vec6::Zero(), bad, &step), TrajectoryStatus::kInvalidInput);
   expectHold(step, q);
+  // The overload with the current pose: FK(q) gives the same step, a wrong pose is refused.
+  Vec6 small;
+  small << 0.05, 0.02, -0.01, 0.0, 0.0, 0.1;
+  TrajectoryStep with_pose;
+  EXPECT_EQ(trajectoryStep(robot, q, small, TrajectoryConfig{}, &step), TrajectoryStatus::kOk);
+  EXPECT_EQ(trajectoryStep(robot, q, robot.forward(q), small, TrajectoryConfig{}, &with_pose), TrajectoryStatus::kOk);
+  EXPECT_EQ(with_pose.segment.q_end, step.segment.q_end);
+  Pose wrong = robot.forward(q);
+  wrong.translation().z() += 0.1;
+  EXPECT_TRUE(refused(trajectoryStep(robot, q, wrong, small, TrajectoryConfig{}, &with_pose)));
+  expectHold(with_pose, q);
   // A zero screw holds still.
   EXPECT_EQ(trajectoryStep(robot, q, Vec6::Zero(), TrajectoryConfig{}, &step), TrajectoryStatus::kOk);
   EXPECT_LT((step.segment.q_end - q).norm(), 1e-12);
