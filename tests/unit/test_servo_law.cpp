@@ -79,7 +79,7 @@ struct LoopResult {
 // ideal robot by applyScrew. Stops when the image error is below stop_px.
 LoopResult runLoop(const StereoRig& truth, const StereoRig& model, const GripperPoints& g, Pose t,
                    const Pose& goal, const StereoFeatures& reference, const ServoLawConfig& cfg,
-                   int max_steps, double stop_px) {
+                   int max_steps, double stop_px, double period_s = kPeriod_s) {
   LoopResult r;
   for (r.steps = 0; r.steps < max_steps; ++r.steps) {
     const StereoFeatures y = test::projectPoints(truth, t, g);
@@ -94,7 +94,7 @@ LoopResult runLoop(const StereoRig& truth, const StereoRig& model, const Gripper
     }
     if (s != ServoStatus::kOk) r.worst = s;
     r.last_speed = out.screw.head<3>().norm();
-    t = applyScrew(t, out.screw, kPeriod_s);
+    t = applyScrew(t, out.screw, period_s);
   }
   r.pose_err = poseDistance(t, goal);
   return r;
@@ -271,6 +271,59 @@ TEST(ServoLoop, FourDofWithCalibrationErrors) {
               "%.2f px max; Cartesian error %.1f mm mean, %.1f mm max, %.2f deg mean, %.2f deg max\n",
               b_px_max, b_mm_sum / 100, b_mm_max, b_deg_sum / 100, b_deg_max);
   EXPECT_LT(worst_mm, 0.1);
+}
+
+// The thesis ran one 15 Hz loop (section 3): the same law and gain are stable there.
+TEST(ServoLoop, FourDofAtTheThesisRate) {
+  test::Rng rng(611);
+  const StereoRig rig = test::thesisLikeRig();
+  const GripperPoints g = test::gripperDots();
+  double sum_steps = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Pose goal = randomGripperPose(rng, rig, 0.4);
+    const LoopResult r = runLoop(rig, rig, g, randomGripperPose(rng, rig, 0.6), goal,
+                                 test::projectPoints(rig, goal, g), config(ServoDof::k4), 400, 1e-3, 1.0 / 15.0);
+    EXPECT_LT(r.image_err_px, 0.01);
+    EXPECT_LT(r.pose_err.translation_m, 1e-4);
+    sum_steps += r.steps;
+  }
+  std::printf("[servo] 4-DOF at 15 Hz (K_v = 4/s): %.0f steps (%.1f s) mean to 1e-3 px\n", sum_steps / 20,
+              sum_steps / 20 / 15.0);
+}
+
+// Pixel noise on the measured features (no rendering, Gaussian, per coordinate): the pose at
+// rest jitters by the stereo error of section 2.3 (2.40-2.44) filtered by the loop.
+TEST(ServoLoop, FourDofWithPixelNoise) {
+  test::Rng rng(612);
+  const StereoRig rig = test::thesisLikeRig();
+  const GripperPoints g = test::gripperDots();
+  const double sigma_px = 0.5;
+  double sq[3] = {0, 0, 0}, sq_yaw = 0;
+  int samples = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Pose goal = randomGripperPose(rng, rig, 0.4);
+    const StereoFeatures yr = test::projectPoints(rig, goal, g);
+    Pose t = randomGripperPose(rng, rig, 0.6);
+    for (int n = 0; n < 2500; ++n) {
+      StereoFeatures y = test::projectPoints(rig, t, g);
+      for (int k = 0; k < 2; ++k)
+        for (int i = 0; i < g.count; ++i) y.uv[k][i] += Vec2(rng.normal(sigma_px), rng.normal(sigma_px));
+      ServoOutput out;
+      ASSERT_EQ(servoStep(rig, t, g, yr, y, config(ServoDof::k4), &out), ServoStatus::kOk);
+      t = applyScrew(t, out.screw, kPeriod_s);
+      if (n >= 2000) {  // at rest
+        const Vec3 d = t.translation() - goal.translation();
+        for (int a = 0; a < 3; ++a) sq[a] += d(a) * d(a);
+        sq_yaw += std::pow(poseDistance(t, goal).rotation_rad, 2);
+        ++samples;
+      }
+    }
+  }
+  const Vec3 rms(std::sqrt(sq[0] / samples), std::sqrt(sq[1] / samples), std::sqrt(sq[2] / samples));
+  std::printf("[servo] 4-DOF with %.1f px noise, at rest: RMS error X %.3f mm, Y %.3f mm, Z %.3f mm, "
+              "yaw %.3f deg\n",
+              sigma_px, 1e3 * rms.x(), 1e3 * rms.y(), 1e3 * rms.z(), std::sqrt(sq_yaw / samples) / kDeg);
+  EXPECT_LT(rms.norm(), 2e-3);
 }
 
 TEST(ServoLoop, SixDofConvergesFromTiltedStarts) {
