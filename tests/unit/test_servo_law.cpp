@@ -73,6 +73,8 @@ struct LoopResult {
   bool stayed_in_view = true;
   double last_speed = 0.0;
   ServoStatus worst = ServoStatus::kOk;
+  double max_condition = 0.0;     // of the (column-scaled) Jacobian along the way
+  double min_sigma = HUGE_VAL;    // px/m
 };
 
 // The kinematic loop: measure (project through the true rig), servo (in the model rig), move the
@@ -93,6 +95,8 @@ LoopResult runLoop(const StereoRig& truth, const StereoRig& model, const Gripper
       break;
     }
     if (s != ServoStatus::kOk) r.worst = s;
+    r.max_condition = std::max(r.max_condition, out.conditioning.condition);
+    r.min_sigma = std::min(r.min_sigma, out.conditioning.sigma_min);
     r.last_speed = out.screw.head<3>().norm();
     t = applyScrew(t, out.screw, period_s);
   }
@@ -205,6 +209,7 @@ TEST(ServoLoop, FourDofConvergesFromHundredStarts) {
   int max_steps = 0;
   double sum_steps = 0, worst_mm = 0, worst_deg = 0, worst_px = 0;
   int out_of_view = 0;
+  double max_cond = 0, min_sigma = HUGE_VAL;
   for (int trial = 0; trial < 100; ++trial) {
     const Pose goal = randomGripperPose(rng, rig, 0.4);
     const Pose start = randomGripperPose(rng, rig, test::kWorkYawMax);
@@ -220,10 +225,15 @@ TEST(ServoLoop, FourDofConvergesFromHundredStarts) {
     worst_mm = std::max(worst_mm, 1e3 * r.pose_err.translation_m);
     worst_deg = std::max(worst_deg, r.pose_err.rotation_rad / kDeg);
     worst_px = std::max(worst_px, r.image_err_px);
+    max_cond = std::max(max_cond, r.max_condition);
+    min_sigma = std::min(min_sigma, r.min_sigma);
   }
   std::printf("[servo] 4-DOF, exact calibration, 100 starts: stopped at < 1e-3 px after %.0f steps mean, %d max "
               "(h = 4 ms, K_v = 4/s, 0.2 m/s); worst final error %.2g px, %.2g mm, %.2g deg; %d left the images\n",
               sum_steps / 100, max_steps, worst_px, worst_mm, worst_deg, out_of_view);
+  std::printf("[servo] 4-DOF Jacobian along those paths (rotation column / 0.1 m): condition <= %.1f, smallest "
+              "singular value >= %.0f px/m\n",
+              max_cond, min_sigma);
   EXPECT_EQ(out_of_view, 0);
 }
 
