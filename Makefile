@@ -120,11 +120,13 @@ $(FIRMWARE): board/$(BOARD)/board.mk $(call obj,$(ENTRY_SRC) $(HEAP_SRC) $(BOARD
 	$(Q)$(CXX) -o $@ $(call obj,$(ENTRY_SRC) $(HEAP_SRC) $(BOARD_SRCS)) $(CORE_LIB) $(BOARD_LDLIBS) $(LDLIBS_ALL)
 
 # A tool is tools/<name>/*.cpp; it may use the controller library, the host HAL and OpenCV.
+# Objects are never deleted as intermediates (a failed link must not cost a recompile).
+.SECONDARY:
 .SECONDEXPANSION:
 build/tools/vgfc-%: $$(call obj,$$(wildcard tools/$$*/*.cpp)) $(CORE_LIB) $(HOSTHAL_LIB)
 	@mkdir -p $(@D)
 	$(call say,LINK,$@)
-	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed $(OPENCV_LIBS) $(LDLIBS_ALL)
+	$(Q)$(CXX) -o $@ $(filter %.o,$^) -Wl,--start-group $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--end-group -Wl,--as-needed $(OPENCV_LIBS) $(LDLIBS_ALL)
 
 # ---- test objects and binaries ------------------------------------------------------------
 build/test/obj/%.o: %.cpp
@@ -140,23 +142,25 @@ $(TEST_LIB): $(call tobj,$(TEST_SUPPORT_SRCS))
 	$(Q)ar rcs $@ $^
 
 TEST_LINK := $(call tobj,$(HEAP_SRC)) $(TEST_LIB) $(HOSTHAL_LIB) $(CORE_LIB)
+# libvgfc and libvgfc-hal refer to each other (the HAL's status names, the controller's math).
+TEST_LINK_ARGS := $(call tobj,$(HEAP_SRC)) -Wl,--start-group $(TEST_LIB) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--end-group
 TEST_LDLIBS := -Wl,--as-needed $(OPENCV_LIBS) -ldc1394 -lgtest -lgtest_main $(LDLIBS_ALL)
 build/test/unit/%: build/test/obj/tests/unit/%.o $(TEST_LINK)
 	@mkdir -p $(@D)
 	$(call say,LINK,$@)
-	$(Q)$(CXX) -o $@ $< $(TEST_LINK) $(TEST_LDLIBS)
+	$(Q)$(CXX) -o $@ $< $(TEST_LINK_ARGS) $(TEST_LDLIBS)
 
 build/test/integration/%: build/test/obj/tests/integration/%.o $(TEST_LINK)
 	@mkdir -p $(@D)
 	$(call say,LINK,$@)
-	$(Q)$(CXX) -o $@ $< $(TEST_LINK) $(TEST_LDLIBS)
+	$(Q)$(CXX) -o $@ $< $(TEST_LINK_ARGS) $(TEST_LDLIBS)
 
 tests: $(UNIT_BINS) $(INTEG_BINS)
 
 $(BENCH_BIN): $(call obj,$(BENCH_SRCS) $(HEAP_SRC)) $(CORE_LIB) $(HOSTHAL_LIB)
 	@mkdir -p $(@D)
 	$(call say,LINK,$@)
-	$(Q)$(CXX) -o $@ $(filter %.o,$^) $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--as-needed -ldc1394 -lbenchmark $(LDLIBS_ALL)
+	$(Q)$(CXX) -o $@ $(filter %.o,$^) -Wl,--start-group $(HOSTHAL_LIB) $(CORE_LIB) -Wl,--end-group -Wl,--as-needed -ldc1394 -lbenchmark $(LDLIBS_ALL)
 
 bench-build: $(BENCH_BIN)
 
