@@ -188,7 +188,7 @@ deps:
 
 test: deps
 	@$(MAKE) --no-print-directory -j$(NPROC) test-build fuzz
-	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests $(UNIT_BINS) $(INTEG_BINS) tests/fuzz/check_console
+	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests tests/fuzz/check_console $(INTEG_BINS) $(UNIT_BINS)
 
 test-build: all tests
 	@$(MAKE) --no-print-directory BOARD=irb2000 firmware
