@@ -85,40 +85,56 @@ S invertSingularValues(const S& s, const PinvPolicy& policy, PinvReport* report)
 }
 }  // namespace detail
 
+namespace detail {
+// pinv(A) from the symmetric eigen-decomposition of a Gram matrix G = V S^2 V^T, G = A^T A
+// (tall A: pinv = V diag(s+_i / s_i) V^T A^T) or G = A A^T (wide A: pinv = A^T U diag(s+_i / s_i)
+// U^T). An SVD of A costs four times as much and, for Eigen's bounded-dynamic types, many times
+// the compile time; the Gram matrix resolves singular values down to about sqrt(eps) s_max,
+// hence kMinTruncation.
+template <typename G, typename Gram>
+G gramCore(const Gram& g, const PinvPolicy& policy, PinvReport* report) {
+  const Eigen::SelfAdjointEigenSolver<G> es(g);
+  const Eigen::Index n = g.rows();
+  using Vec = Eigen::Matrix<double, G::RowsAtCompileTime, 1, Eigen::ColMajor, G::MaxRowsAtCompileTime, 1>;
+  Vec s(n);  // descending
+  for (Eigen::Index i = 0; i < n; ++i) s(i) = std::sqrt(std::max(es.eigenvalues()(n - 1 - i), 0.0));
+  PinvPolicy p = policy;
+  p.truncation = std::max(p.truncation, kMinTruncation);
+  const Vec inv = invertSingularValues(s, p, report);
+  Vec scale(n);  // ascending, as the eigenvectors
+  for (Eigen::Index i = 0; i < n; ++i) scale(n - 1 - i) = inv(i) > 0.0 ? inv(i) / s(i) : 0.0;
+  G core = es.eigenvectors() * scale.asDiagonal() * es.eigenvectors().transpose();
+  return core;
+}
+}  // namespace detail
+
 template <typename M>
 PinvOf<M> pseudoInverse(const M& a, const PinvPolicy& policy = {}, PinvReport* report = nullptr) {
   constexpr int kCols = M::ColsAtCompileTime;
   if constexpr (kCols != Eigen::Dynamic) {
+    // Every Jacobian here has a fixed column count: the Gram matrix is at most kCols square.
     if (a.rows() >= kCols) {
-      // A tall matrix with a fixed column count (every Jacobian here): the symmetric
-      // eigen-decomposition of the n x n Gram matrix A^T A = V S^2 V^T, then
-      // pinv(A) = V S+ U^T = V diag(s+_i / s_i) V^T A^T. Four times faster than an SVD of A;
-      // it resolves singular values down to about sqrt(eps) s_max, hence kMinTruncation.
       using Square = Eigen::Matrix<double, kCols, kCols>;
       const Square g = a.transpose() * a;
-      const Eigen::SelfAdjointEigenSolver<Square> es(g);
-      Eigen::Matrix<double, kCols, 1> s;
-      for (int i = 0; i < kCols; ++i) s(i) = std::sqrt(std::max(es.eigenvalues()(kCols - 1 - i), 0.0));
-      PinvPolicy p = policy;
-      p.truncation = std::max(p.truncation, kMinTruncation);
-      const auto inv = detail::invertSingularValues(s, p, report);
-      Eigen::Matrix<double, kCols, 1> scale;
-      for (int i = 0; i < kCols; ++i) scale(kCols - 1 - i) = inv(i) > 0.0 ? inv(i) / s(i) : 0.0;
-      const Square core = es.eigenvectors() * scale.asDiagonal() * es.eigenvectors().transpose();
-      PinvOf<M> out = core * a.transpose();
+      PinvOf<M> out = detail::gramCore<Square>(g, policy, report) * a.transpose();
       return out;
     }
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kCols, kCols>;
+    const Small g = a * a.transpose();
+    PinvOf<M> out = a.transpose() * detail::gramCore<Small>(g, policy, report);
+    return out;
+  } else {
+    // A dynamic column count: an SVD of A itself, bounded-dynamic in both sizes (never
+    // allocates for bounded types) so that Eigen allows the thin factors.
+    using Plain = Eigen::Matrix<typename M::Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
+                                M::MaxRowsAtCompileTime, M::MaxColsAtCompileTime>;
+    const Eigen::JacobiSVD<Plain> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    PinvPolicy p = policy;
+    p.truncation = std::max(p.truncation, kMinTruncation);
+    const auto inv = detail::invertSingularValues(svd.singularValues(), p, report);
+    PinvOf<M> out = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+    return out;
   }
-  // Any other shape: an SVD of A itself, bounded-dynamic in both sizes (never allocates) so
-  // that Eigen allows the thin factors.
-  using Plain = Eigen::Matrix<typename M::Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
-                              M::MaxRowsAtCompileTime, M::MaxColsAtCompileTime>;
-  const Eigen::JacobiSVD<Plain> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  PinvPolicy p = policy;
-  p.truncation = std::max(p.truncation, kMinTruncation);
-  const auto inv = detail::invertSingularValues(svd.singularValues(), p, report);
-  PinvOf<M> out = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
-  return out;
 }
 
 }  // namespace vgfc

@@ -190,6 +190,25 @@ TEST(Pinv, MatchesCompleteOrthogonalDecompositionWhenWellConditioned) {
   }
 }
 
+// Fewer rows than columns (one point in two cameras against six degrees of freedom), in the
+// bounded-dynamic type the servo uses: the A A^T path.
+TEST(Pinv, WideBoundedMatchesCompleteOrthogonalDecomposition) {
+  test::Rng rng(10);
+  using Wide = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::ColMajor, 32, 6>;
+  for (int rows = 1; rows <= 5; ++rows) {
+    for (int i = 0; i < 20; ++i) {
+      Wide a(rows, 6);
+      for (int k = 0; k < a.size(); ++k) a.data()[k] = rng.normal();
+      PinvReport rep;
+      const PinvOf<Wide> p = pseudoInverse(a, PinvPolicy{}, &rep);
+      const Eigen::MatrixXd ref = Eigen::MatrixXd(a).completeOrthogonalDecomposition().pseudoInverse();
+      EXPECT_LT((Eigen::MatrixXd(p) - ref).norm(), 1e-9);
+      EXPECT_LT((a * p * a - a).norm(), 1e-10);
+      EXPECT_EQ(rep.rank, rows);
+    }
+  }
+}
+
 TEST(Pinv, TruncatesAndDampsByTheStatedRule) {
   // A diagonal matrix makes the rule visible singular value by singular value.
   Eigen::Matrix<double, 3, 3> a = Eigen::Vector3d(2.0, 0.05, 1e-9).asDiagonal();
