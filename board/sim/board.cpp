@@ -1,24 +1,22 @@
-// The simulated cell's wiring. For now: lockstep simulated time (hal/null SteppedClock), six
-// fake CiA 402 drives on the in-process CAN bus behind the real CANopen master, a fake JR3
-// that serves counts (the tool's weight plus seeded noise) behind the real JR3 decoding, null
-// cameras, gripper and e-stop. The simulated arm, cameras and contact replace the fakes' insides
-// through the same interfaces (FakeCia402Drive::setActual, FakeJr3Device::setWrench, a Camera).
+// The simulated cell's wiring (hal/sim/cell.hpp): lockstep simulated time, six fake CiA 402
+// drives on the in-process CAN bus behind the real CANopen master with the simulated arm
+// behind them, the fake JR3 serving the simulated sensor's counts behind the real JR3 decoding,
+// two rendered cameras, the gripper's valve, a null e-stop. The scene file (DESIGN 7.3,
+// hal/sim/scene.hpp) says what the cell is; its controller section sets the loop rate and the
+// mission's force reference (BoardOps::prepare); after the run the truth-based measures go
+// into summary.json and the ink into board.pgm (BoardOps::summarize).
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <optional>
-#include <random>
 
 #include "firmware/board_api.hpp"
 #include "firmware/exit_codes.hpp"
-#include "hal/jr3/fake_jr3.hpp"
-#include "hal/jr3/jr3_sensor.hpp"
-#include "hal/null/null_hal.hpp"
-#include "hal/null/stepped_clock.hpp"
 #include "hal/posix/console_ports.hpp"
 #include "hal/posix/posix_clock.hpp"
-#include "hal/socketcan/canopen_master.hpp"
-#include "hal/socketcan/fake_drive.hpp"
-#include "hal/socketcan/inproc_bus.hpp"
+#include "hal/sim/assembly.hpp"
+#include "hal/sim/scene.hpp"
+#include "hal/sim/truth.hpp"
 
 namespace vgfc::board {
 namespace {
@@ -30,92 +28,63 @@ constexpr char kBoardFile[] =
 #include "build/gen/board/sim/board_json.inc"
     ;
 
-// What moves between ticks: the drives' timers and the force sensor's noise.
-class SimWorld : public hal::World {
- public:
-  void advanceTo(hal::TimeNs t_ns) override {
-    bus->advance(t_ns);
-    const Vec3 f = tool_weight_n + Vec3(noise(rng), noise(rng), noise(rng));
-    jr3->setWrench(f, Vec3(noise(rng), noise(rng), noise(rng)) * 0.01);
-  }
-  hal::InprocBus* bus = nullptr;
-  hal::FakeJr3Device* jr3 = nullptr;
-  Vec3 tool_weight_n = Vec3(0, 0, -9.81 * 1.2);  // gripper and pen below the sensor, 1.2 kg
-  std::mt19937_64 rng;
-  std::normal_distribution<double> noise{0.0, 0.05};
-};
-
 struct Devices {
-  hal::SteppedClock clock;
   hal::MonotonicClock wall;
-  hal::InprocBus bus{&clock};
-  std::optional<hal::FakeCia402Drive> drives[6];
-  std::optional<hal::CanOpenJoints> joints;
-  std::optional<hal::FakeJr3Device> jr3;
-  std::optional<hal::Jr3ForceSensor> force;
-  hal::NullCamera cameras[2];
-  hal::NullGripper gripper;
-  hal::NullEStop estop;
-  hal::NullPlatform platform;
   hal::ConsolePorts console;
-  SimWorld world;
+  sim::CellAssembly cell;
 };
 std::optional<Devices> g_devices;
 
-int open(const BoardConfig& config, const Options& options, hal::Hal* hal, std::string* message) {
-  if (!options.scene_path.empty()) {
-    *message = "--scene " + options.scene_path + ": this build of the sim board has no simulated cell to read it";
+struct Prepared {
+  bool done = false;
+  sim::CellScene scene;
+  std::string out_dir;
+};
+Prepared g_prepared;
+
+// The effective scene: the defaults, the --scene file, --seed, and the target mounted for the
+// calibrate mission.
+int effectiveScene(const Options& options, sim::CellScene* scene, std::string* message) {
+  *scene = sim::defaultScene();
+  if (!options.scene_path.empty() && !sim::loadScene(options.scene_path, scene, message))
     return firmware::kExitBadInput;
+  if (options.seed_given) scene->seed = options.seed;
+  if (options.mission == "calibrate") scene->target_mounted = true;
+  return firmware::kExitDone;
+}
+
+int dumpScene(const Options& options, std::string* message) {
+  sim::CellScene scene;
+  const int code = effectiveScene(options, &scene, message);
+  if (code != firmware::kExitDone) return code;
+  std::fputs(sim::sceneToJson(scene).c_str(), stdout);
+  return firmware::kExitDone;
+}
+
+int prepare(const Options& options, BoardConfig* config, firmware::MissionContext* context, std::string* message) {
+  const int code = effectiveScene(options, &g_prepared.scene, message);
+  if (code != firmware::kExitDone) return code;
+  g_prepared.done = true;
+  g_prepared.out_dir = options.out_dir;
+  const sim::CellScene& s = g_prepared.scene;
+  config->rate_hz = s.rate_hz;
+  context->rate_hz = s.rate_hz;
+  context->force_ref_n = s.force_ref_n;
+  context->seed = s.seed;
+  context->scene_name = s.name;
+  return firmware::kExitDone;
+}
+
+int open(const BoardConfig& config, const Options& options, hal::Hal* hal, std::string* message) {
+  if (!g_prepared.done) {
+    const int code = effectiveScene(options, &g_prepared.scene, message);
+    if (code != firmware::kExitDone) return code;
+    g_prepared.out_dir = options.out_dir;
   }
   g_devices.emplace();
   Devices& d = *g_devices;
-  const firmware::JointBusConfig& jb = config.joints;
-  hal::CanOpenConfig cc;
-  for (int j = 0; j < 6; ++j) {
-    const auto i = static_cast<std::size_t>(j);
-    cc.node_ids[i] = static_cast<std::uint8_t>(jb.node_ids[i]);
-    cc.scales[i] = hal::CountScale{jb.counts_per_rev[i] / (2.0 * 3.14159265358979323846), jb.zero_counts[i]};
-    if (!hal::validScale(cc.scales[i])) {
-      *message = "board file: joints.counts_per_rev: joint " + std::to_string(j + 1) + " does not fit 32-bit counts";
-      return firmware::kExitBadInput;
-    }
-  }
-  cc.convention.coupling = jb.j23_coupling;
-  cc.cycle_us = 1'000'000 / config.rate_hz;
-  cc.heartbeat_producer_ms = jb.heartbeat_ms;
-  cc.heartbeat_timeout_ms = jb.heartbeat_timeout_ms;
-  cc.feedback_timeout_cycles = jb.feedback_timeout_cycles;
-  cc.sdo_timeout_ms = jb.sdo_timeout_ms;
-  // The simulated drives start where the board file puts the arm, in their own counts.
-  Joints q0;
-  for (int j = 0; j < 6; ++j) q0[j] = jb.initial_rad[static_cast<std::size_t>(j)];
-  const Joints q0_drive = cc.convention.toDrive(q0);
-  for (int j = 0; j < 6; ++j) {
-    std::int32_t counts = 0;
-    hal::radToCounts(q0_drive[j], cc.scales[static_cast<std::size_t>(j)], &counts);
-    d.drives[j].emplace(cc.node_ids[static_cast<std::size_t>(j)], &d.clock, counts);
-    d.bus.attach(&*d.drives[j]);
-  }
-  d.joints.emplace(&d.bus, &d.clock, cc);
-
-  std::array<std::int32_t, 6> fs = config.force.full_scale;
-  if (!config.force.full_scale_given) fs = {200, 200, 400, 100, 100, 100};
-  d.jr3.emplace(fs, config.force.force_unit_n, config.force.moment_unit_nm);
-  d.force.emplace(&*d.jr3, &d.clock, d.jr3->calibration(), config.force.filter);
-
-  d.world.bus = &d.bus;
-  d.world.jr3 = &*d.jr3;
-  d.world.rng.seed(options.seed);
-  d.world.advanceTo(0);
-  d.clock.setWorld(&d.world);
-
-  hal->clock = &d.clock;
-  hal->joints = &*d.joints;
-  hal->force = &*d.force;
-  hal->cameras = {&d.cameras[0], &d.cameras[1]};
-  hal->gripper = &d.gripper;
-  hal->estop = &d.estop;
-  hal->platform = &d.platform;
+  if (!d.cell.init(g_prepared.scene, config, message)) return firmware::kExitBadInput;
+  *hal = d.cell.hal();
   if (options.console != firmware::ConsoleKind::kNone) {
     char err[256];
     const auto kind = options.console == firmware::ConsoleKind::kStdio ? hal::ConsolePortKind::kStdio
@@ -128,16 +97,34 @@ int open(const BoardConfig& config, const Options& options, hal::Hal* hal, std::
     }
   }
   // A person at the console works in wall-clock time; so does --realtime.
-  if (options.realtime || hal->console != nullptr) d.clock.setPacing(&d.wall);
+  if (options.realtime || hal->console != nullptr) d.cell.clock().setPacing(&d.wall);
   return firmware::kExitDone;
 }
 
 void close() { g_devices.reset(); }
 
+void onPhase(const char* phase) {
+  if (g_devices) g_devices->cell.cell().setPhase(phase);
+}
+
+void summarize(nlohmann::json* summary) {
+  if (!g_devices) return;
+  const sim::SimCell& cell = g_devices->cell.cell();
+  sim::summarizeTruth(cell, summary);
+  if (g_prepared.out_dir.empty()) return;
+  std::string error;
+  const std::string path = g_prepared.out_dir + "/board.pgm";
+  if (sim::writeBoardImage(cell, path, &error)) {
+    (*summary)["board_image"] = "board.pgm";
+  } else {
+    std::fprintf(stderr, "vgfc: warning: %s\n", error.c_str());
+  }
+}
+
 }  // namespace
 
 const firmware::BoardOps& ops() {
-  static const firmware::BoardOps kOps{"sim", kBoardFile, &open, &close, nullptr};
+  static const firmware::BoardOps kOps{"sim", kBoardFile, &open, &close, &dumpScene, &prepare, &onPhase, &summarize};
   return kOps;
 }
 

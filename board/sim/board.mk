@@ -1,9 +1,9 @@
 # The simulated cell (default board): the world runs in the controller's process, behind the
 # same HAL as the real cell. BOARD_HAL lists the hal/ folders this board is built from.
-# Until the simulated cell lands, the board is: six fake CiA 402 drives on the in-process CAN
-# bus (the real CANopen master drives them), a fake JR3 serving counts, null cameras, lockstep
-# simulated time.
-BOARD_HAL := posix socketcan jr3
+# The cell (hal/sim): six fake CiA 402 drives on the in-process CAN bus (the real CANopen master
+# drives them) with the simulated arm behind them, the fake JR3 serving the simulated sensor's
+# counts, two rendered cameras, lockstep simulated time.
+BOARD_HAL := posix socketcan jr3 sim
 BOARD_LDLIBS :=
 
 # The board file is compiled in: board.json becomes a raw string literal.

@@ -1,5 +1,7 @@
 #include "hal/jr3/fake_jr3.hpp"
 
+#include <cmath>
+
 namespace vgfc::hal {
 
 FakeJr3Device::FakeJr3Device(const std::array<std::int32_t, 6>& full_scale, double force_unit_n,
@@ -10,9 +12,14 @@ FakeJr3Device::FakeJr3Device(const std::array<std::int32_t, 6>& full_scale, doub
 }
 
 void FakeJr3Device::setWrench(const Vec3& force_n, const Vec3& torque_nm) {
+  for (int c = 0; c < kJr3FilterCount; ++c) setChannelWrench(c, force_n, torque_nm);
+}
+
+void FakeJr3Device::setChannelWrench(int channel, const Vec3& force_n, const Vec3& torque_nm) {
+  if (channel < 0 || channel >= kJr3FilterCount) return;
   for (int i = 0; i < 3; ++i) {
-    value_[i] = force_n[i];
-    value_[i + 3] = torque_nm[i];
+    value_[channel][i] = force_n[i];
+    value_[channel][i + 3] = torque_nm[i];
   }
 }
 
@@ -23,7 +30,7 @@ bool FakeJr3Device::readFilter(int channel, Jr3Raw* raw) {
   raw->error_word = error_word_;
   for (int i = 0; i < 6; ++i) {
     bool clipped = false;
-    raw->counts[static_cast<std::size_t>(i)] = jr3Counts(value_[i] - offset_[i], cal_.fullScale(i), &clipped);
+    raw->counts[static_cast<std::size_t>(i)] = jr3Counts(value_[channel][i] - offset_[i], cal_.fullScale(i), &clipped);
     if (clipped) raw->error_word = static_cast<std::uint16_t>(raw->error_word | (1u << i));
   }
   return true;
@@ -37,7 +44,10 @@ bool FakeJr3Device::readFullScales(std::array<std::int32_t, 6>* full_scale) {
 
 bool FakeJr3Device::zeroOffsets() {
   if (fail_) return false;
-  for (int i = 0; i < 6; ++i) offset_[i] = value_[i];
+  // The offsets apply to every channel; they are taken from the channel last read.
+  const int c = last_channel_ >= 0 ? last_channel_ : 0;
+  for (int i = 0; i < 6; ++i)
+    if (std::isfinite(value_[c][i])) offset_[i] = value_[c][i];
   return true;
 }
 

@@ -16,6 +16,8 @@ class FakeJr3Device : public Jr3Device {
 
   // The load on the sensor, in the sensor frame (every filter channel sees it).
   void setWrench(const Vec3& force_n, const Vec3& torque_nm);
+  // What one filter channel (0..6) holds (the simulated cell runs the DSP's filter cascade).
+  void setChannelWrench(int channel, const Vec3& force_n, const Vec3& torque_nm);
   void setErrorWord(std::uint16_t bits) { error_word_ = bits; }
   void setFailReads(bool fail) { fail_ = fail; }
 
@@ -29,7 +31,7 @@ class FakeJr3Device : public Jr3Device {
 
  private:
   Jr3Calibration cal_;
-  double value_[6] = {};
+  double value_[kJr3FilterCount][6] = {};
   double offset_[6] = {};
   std::uint16_t error_word_ = 0;
   bool fail_ = false;

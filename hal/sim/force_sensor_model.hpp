@@ -33,6 +33,9 @@ class ForceSensorModel {
   force::WrenchSample read();
   // The filtered force without bias or noise.
   const Vec3& filtered() const { return stages_[config_.filter_channel].value(); }
+  // Filter channel k (0: the unfiltered input) without bias or noise; the cascade runs up to
+  // config().filter_channel, so the simulated JR3 sets it to 6 to serve every channel.
+  const Vec3& stage(int k) const { return stages_[static_cast<std::size_t>(k)].value(); }
   const ForceSensorConfig& config() const { return config_; }
 
  private:

@@ -80,6 +80,21 @@ Pose penInGripper() {
 
 Vec3 tipMarkInGripper() { return Vec3(0, 0, kGraspHeightAboveTip_m - kPenTipMarkHeight_m); }
 
+Pose targetOnGripper() {
+  // In g at yaw 0 (x_g = -x_b, y_g = y_b, z_g = -z_b): z_t = the line of sight (-cos e, 0, -sin e)
+  // in b, x_t = +y_b, y_t = z_t x x_t.
+  const double e = 50.0 * M_PI / 180.0;
+  const Vec3 z_t(std::cos(e), 0.0, std::sin(e));
+  const Vec3 x_t(0.0, 1.0, 0.0);
+  Mat3 r;
+  r.col(0) = x_t;
+  r.col(1) = z_t.cross(x_t);
+  r.col(2) = z_t;
+  const Vec3 centre_g(-0.120, 0.0, -0.100);
+  const Vec3 centre_t(0.5 * (kTargetCols - 1) * kTargetSquare_m, 0.5 * (kTargetRows - 1) * kTargetSquare_m, 0.0);
+  return makePose(r, centre_g - r * centre_t);
+}
+
 Vec3 thesisBoardPlane() { return Vec3(-0.0478, 0.0155, 1.237); }
 
 }  // namespace vgfc::cell

@@ -102,6 +102,20 @@ Pose penInGripper();
 // Its tip mark in g (the point the drawing servo tracks).
 Vec3 tipMarkInGripper();
 
+// ---- the calibration target (section 3.1, DESIGN 7.4) ----------------------------------------
+// A chessboard of 9 x 6 inner corners (cols + rows odd: no half-turn symmetry, so each image
+// fixes the corner order) of 20 mm squares with a 10 mm white border, on a plate held in front
+// of the gripper's dotted face by a bracket (calibrate mission only). Its printed side (-z_t)
+// faces the cameras when the gripper points down at yaw 0: z_t along the cameras' mean line of
+// sight (50 deg down, towards -x_b), x_t along +y_b, the board's centre 120 mm in front of the
+// tool centre point (+x_b) and 100 mm above it. targetOnGripper() is T_g_t, the nominal mount;
+// the calibration estimates the true one (T_t_g of 2.8).
+inline constexpr int kTargetCols = 9;
+inline constexpr int kTargetRows = 6;
+inline constexpr double kTargetSquare_m = 0.020;
+inline constexpr double kTargetBorder_m = 0.010;
+Pose targetOnGripper();
+
 // ---- the whiteboard -------------------------------------------------------------------------
 // Section 3.4's estimate of the board: Z = p1 X + p2 Y + p4 (2.22 with p3 = -1).
 Vec3 thesisBoardPlane();

@@ -237,6 +237,8 @@ void Firmware::tick() {
     (this->*kTaskDefs[i].run)();
     tasks_[static_cast<std::size_t>(i)].perf.add(perfNowNs() - t0, kTaskDefs[i].budget_us * 1000LL);
   }
+  if (config_.on_phase != nullptr)
+    config_.on_phase(phase_ == Phase::kRunning && mission_out_.phase != nullptr ? mission_out_.phase : "");
   const std::int64_t elapsed = perfNowNs() - start;
   tick_perf_.add(elapsed, period_ns_);
   tick_hist_.add(elapsed);
@@ -842,6 +844,7 @@ void Firmware::writeSummary() {
                {"telemetry_dropped", loop_summary_.telemetry_dropped},
                {"tasks", tasks}};
   mission_->summarize(&s);
+  if (config_.summarize != nullptr) config_.summarize(&s);
   const std::string path = config_.out_dir + "/summary.json", tmp = path + ".tmp";
   {
     std::ofstream f(tmp);

@@ -69,6 +69,9 @@ struct FirmwareConfig {
   std::string out_dir;           // telemetry.csv, summary.json, fault_records.csv ("": none)
   JointLimits limits = irb2000Limits();
   Irb2000Geometry geometry;
+  // The board's hooks (BoardOps::on_phase, summarize); null when it has none.
+  void (*on_phase)(const char* phase) = nullptr;
+  void (*summarize)(nlohmann::json* summary) = nullptr;
 };
 
 // Firmware parameters (registered by registerFirmwareParams).

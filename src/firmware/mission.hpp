@@ -57,7 +57,12 @@ struct MissionContext {
   const Irb2000* robot = nullptr;
   const JointLimits* limits = nullptr;
   double rate_hz = 250.0;
+  // The contact force the draw mission regulates to (N); the sim board sets it from the scene's
+  // controller.force_ref_n (and the firmware then sets the parameter FORCE_REF_N, when a
+  // mission registered it, to the same value).
+  double force_ref_n = 2.0;
   std::uint64_t seed = 1;
+  std::string scene_name;  // the scene's name for summary.json (empty: the board's name)
   std::string calib_path;
   std::string scene_path;
   std::string out_dir;

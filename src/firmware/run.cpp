@@ -71,7 +71,15 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   context.calib_path = options.calib_path;
   context.scene_path = options.scene_path;
   context.out_dir = options.out_dir;
+  if (board.prepare != nullptr) {
+    const int code = board.prepare(options, &config, &context, &error);
+    if (code != kExitDone) return fail(code, error);
+  }
+  context.rate_hz = config.rate_hz;
   if (!mission->init(context, &error)) return fail(kExitBadInput, error);
+  if (params.find("FORCE_REF_N") >= 0 &&
+      params.setByName("FORCE_REF_N", context.force_ref_n, true) != safety::ParamStatus::kOk)
+    return fail(kExitBadInput, "controller.force_ref_n: out of the range of the parameter FORCE_REF_N");
   if (params.setByName("LOOP_RATE_HZ", config.rate_hz, true) != safety::ParamStatus::kOk ||
       params.setByName("FORCE_FILTER", config.force.filter, true) != safety::ParamStatus::kOk)
     return fail(kExitBadInput, origin + ": rate_hz or force_sensor.filter out of range");
@@ -106,8 +114,8 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   FirmwareConfig fc;
   fc.board_name = board.name;
   fc.mission_name = mission->name();
-  fc.scene_name = options.scene_path.empty() ? board.name : options.scene_path;
-  fc.seed = options.seed;
+  fc.scene_name = !context.scene_name.empty() ? context.scene_name : options.scene_path.empty() ? board.name : options.scene_path;
+  fc.seed = context.seed;
   fc.enable_timeout_s = config.enable_timeout_s;
   fc.max_time_s = options.max_time_s;
   fc.realtime = config.realtime;
@@ -116,6 +124,8 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   fc.quiet = options.quiet;
   fc.out_dir = options.out_dir;
   fc.limits = config.limits;
+  fc.on_phase = board.on_phase;
+  fc.summarize = board.summarize;
   if (!options.quiet)
     std::fprintf(stderr, "vgfc: board %s, mission %s, %d Hz%s%s\n", board.name, mission->name(), config.rate_hz,
                  hal.console ? ", console on " : "", hal.console ? hal.console->name() : "");

@@ -1,0 +1,56 @@
+// The simulated arm behind the six CiA 402 drives: each drive's motor follows the position
+// set-point the drive took at its last SYNC through the first-order lag of (2.45),
+// 1 / (s T_rob + 1), limited to the joint's top speed, and reports its position through the
+// drive's encoder, quantised to whole counts (and its speed in counts per second). A drive that
+// is not in "operation enabled" (switched off, quick stop, fault) holds its motor where it is:
+// the brakes hold the arm. Positions are the drives' own (joint 3 counted through the parallel
+// linkage, robot/irb2000.hpp DriveConvention); the serial joints and the tool pose T_b_g follow
+// through the kinematics of src/robot. Bounded work, no allocation.
+#pragma once
+
+#include <array>
+
+#include "hal/socketcan/drive_counts.hpp"
+#include "hal/socketcan/fake_drive.hpp"
+#include "robot/irb2000.hpp"
+
+namespace vgfc::sim {
+
+struct ArmConfig {
+  double lag_s = 0.1;                           // T_rob of (2.45)
+  std::array<hal::CountScale, 6> scales{};      // the drives' counts (the board file's)
+  DriveConvention convention;                   // joint 2/3 linkage of the drives
+  Joints max_speed_rad_s = irb2000Limits().max_speed_rad_s;  // per drive
+  Irb2000Geometry geometry;
+};
+
+class SimArm {
+ public:
+  // The drives belong to the bus; q0 are the serial joint angles the arm starts at (at rest).
+  SimArm(const ArmConfig& config, const std::array<hal::FakeCia402Drive*, 6>& drives, const Joints& q0_rad);
+
+  // Advances the motors by dt with each drive's set-point held (exact lag where the speed limit
+  // is not reached, full speed where it is).
+  void advance(double dt);
+  // Writes the encoder counts and speeds into the drives (reported at their next SYNC).
+  void report();
+
+  // The true state.
+  const Joints& driveAngles() const { return q_drive_; }
+  Joints joints() const { return config_.convention.fromDrive(q_drive_); }
+  Joints jointSpeeds() const { return config_.convention.fromDrive(qd_drive_); }
+  Pose toolPose() const { return robot_.forward(joints()); }
+  const Irb2000& robot() const { return robot_; }
+  // The drive's set-point in its own radians (what it follows while enabled).
+  double setpoint(int joint) const;
+  bool following(int joint) const;
+
+ private:
+  ArmConfig config_;
+  std::array<hal::FakeCia402Drive*, 6> drives_;
+  Irb2000 robot_;
+  Joints q_drive_ = Joints::Zero();
+  Joints qd_drive_ = Joints::Zero();
+};
+
+}  // namespace vgfc::sim

@@ -1,0 +1,76 @@
+#include "hal/sim/assembly.hpp"
+
+#include <algorithm>
+#include <numbers>
+
+namespace vgfc::sim {
+
+bool CellAssembly::init(const CellScene& scene, const firmware::BoardConfig& board, std::string* error) {
+  const firmware::JointBusConfig& jb = board.joints;
+  hal::CanOpenConfig cc;
+  for (int j = 0; j < 6; ++j) {
+    const auto i = static_cast<std::size_t>(j);
+    cc.node_ids[i] = static_cast<std::uint8_t>(jb.node_ids[i]);
+    cc.scales[i] = hal::CountScale{jb.counts_per_rev[i] / (2.0 * std::numbers::pi), jb.zero_counts[i]};
+    if (!hal::validScale(cc.scales[i])) {
+      *error = "board file: joints.counts_per_rev: joint " + std::to_string(j + 1) + " does not fit 32-bit counts";
+      return false;
+    }
+  }
+  cc.convention.coupling = jb.j23_coupling;
+  cc.cycle_us = 1'000'000 / board.rate_hz;
+  cc.heartbeat_producer_ms = jb.heartbeat_ms;
+  cc.heartbeat_timeout_ms = jb.heartbeat_timeout_ms;
+  cc.feedback_timeout_cycles = jb.feedback_timeout_cycles;
+  cc.sdo_timeout_ms = jb.sdo_timeout_ms;
+  // The drives start where the board file puts the arm, in their own counts. Their SYNC
+  // watchdog allows three cycles (a 15 Hz loop syncs every 67 ms).
+  Joints q0;
+  for (int j = 0; j < 6; ++j) q0[j] = jb.initial_rad[static_cast<std::size_t>(j)];
+  const Joints q0_drive = cc.convention.toDrive(q0);
+  CellDevices dev;
+  for (int j = 0; j < 6; ++j) {
+    std::int32_t counts = 0;
+    hal::radToCounts(q0_drive[j], cc.scales[static_cast<std::size_t>(j)], &counts);
+    drives_[j].emplace(cc.node_ids[static_cast<std::size_t>(j)], &clock_, counts);
+    drives_[j]->setSyncTimeout(std::max<hal::TimeNs>(25 * hal::kNsPerMs, 3 * hal::kNsPerS / board.rate_hz));
+    bus_.attach(&*drives_[j]);
+    dev.drives[static_cast<std::size_t>(j)] = &*drives_[j];
+  }
+  joints_.emplace(&bus_, &clock_, cc);
+
+  std::array<std::int32_t, 6> fs = board.force.full_scale;
+  if (!board.force.full_scale_given) fs = {200, 200, 400, 100, 100, 100};
+  jr3_.emplace(fs, board.force.force_unit_n, board.force.moment_unit_nm);
+  force_.emplace(&*jr3_, &clock_, jr3_->calibration(), board.force.filter);
+  for (int k = 0; k < 2; ++k) cameras_[k].emplace(&clock_, scene.rig.width, scene.rig.height);
+
+  ArmConfig arm;
+  arm.lag_s = scene.robot_lag_s;
+  arm.scales = cc.scales;
+  arm.convention = cc.convention;
+  arm.max_speed_rad_s = board.limits.max_speed_rad_s;
+  dev.clock = &clock_;
+  dev.bus = &bus_;
+  dev.jr3 = &*jr3_;
+  dev.cameras = {&*cameras_[0], &*cameras_[1]};
+  dev.gripper = &gripper_;
+  cell_.emplace(scene, arm, q0, dev, scene.seed);
+  cell_->advanceTo(0);
+  clock_.setWorld(&*cell_);
+  return true;
+}
+
+hal::Hal CellAssembly::hal() {
+  hal::Hal h;
+  h.clock = &clock_;
+  h.joints = &*joints_;
+  h.force = &*force_;
+  h.cameras = {&*cameras_[0], &*cameras_[1]};
+  h.gripper = &gripper_;
+  h.estop = &estop_;
+  h.platform = &platform_;
+  return h;
+}
+
+}  // namespace vgfc::sim

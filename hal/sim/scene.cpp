@@ -1,0 +1,481 @@
+#include "hal/sim/scene.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "cell/thesis_cell.hpp"
+#include "io/file.hpp"
+#include "io/json.hpp"
+#include "math/pose.hpp"
+#include "math/rotation.hpp"
+#include "vision/image.hpp"
+
+namespace vgfc::sim {
+namespace {
+
+using io::Json;
+using io::JsonWhere;
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string rangeText(const char* what, double lo, double hi) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "expected %s in [%g, %g]", what, lo, hi);
+  return buf;
+}
+
+}  // namespace
+
+void checkScene(const CellScene& s, const JsonWhere& top);
+
+namespace {
+
+// One JSON object of the scene: keys are checked against the list first, then read on demand.
+class Obj {
+ public:
+  Obj(const Json& j, JsonWhere where, std::initializer_list<const char*> keys) : j_(j), where_(std::move(where)) {
+    io::checkKeys(j, keys, where_);
+  }
+  bool has(const char* key) const { return j_.contains(key); }
+  const Json& at(const char* key) const { return j_.at(key); }
+  JsonWhere where(const char* key) const { return where_ / key; }
+
+  void num(const char* key, double* v, double lo, double hi) const {
+    if (!has(key)) return;
+    const double d = io::readNumber(at(key), where(key));
+    if (d < lo || d > hi) where(key).fail(rangeText("a number", lo, hi) + ", got " + at(key).dump());
+    *v = d;
+  }
+  void deg(const char* key, double* rad, double lo_deg, double hi_deg) const {
+    double d = *rad / kDeg;
+    num(key, &d, lo_deg, hi_deg);
+    *rad = d * kDeg;
+  }
+  template <typename Int>
+  void integer(const char* key, Int* v, long long lo, long long hi) const {
+    if (!has(key)) return;
+    const Json& x = at(key);
+    if (!x.is_number_integer() || x.get<long long>() < lo || x.get<long long>() > hi)
+      where(key).fail(rangeText("an integer", static_cast<double>(lo), static_cast<double>(hi)) + ", got " + x.dump());
+    *v = static_cast<Int>(x.get<long long>());
+  }
+  void boolean(const char* key, bool* v) const {
+    if (!has(key)) return;
+    if (!at(key).is_boolean()) where(key).fail("expected true or false, got " + at(key).dump());
+    *v = at(key).get<bool>();
+  }
+  void str(const char* key, std::string* v) const {
+    if (!has(key)) return;
+    if (!at(key).is_string()) where(key).fail("expected a string, got " + at(key).dump());
+    *v = at(key).get<std::string>();
+  }
+  template <int N>
+  void vec(const char* key, Eigen::Matrix<double, N, 1>* v, double lo, double hi) const {
+    if (!has(key)) return;
+    const Eigen::VectorXd x = io::readVector(at(key), N, where(key));
+    for (int i = 0; i < N; ++i)
+      if (x(i) < lo || x(i) > hi) where(key)[static_cast<std::size_t>(i)].fail(rangeText("a number", lo, hi));
+    *v = x;
+  }
+  template <std::size_t N>
+  void arr(const char* key, std::array<double, N>* v, double lo, double hi, double scale = 1.0) const {
+    Eigen::Matrix<double, static_cast<int>(N), 1> x;
+    for (std::size_t i = 0; i < N; ++i) x(static_cast<int>(i)) = (*v)[i] / scale;
+    vec<static_cast<int>(N)>(key, &x, lo, hi);
+    for (std::size_t i = 0; i < N; ++i) (*v)[i] = x(static_cast<int>(i)) * scale;
+  }
+  // A rigid transform, checked and projected by io::readPose; kept as written when it is
+  // already orthonormal to rounding, so that a dumped scene reads back bit for bit.
+  void pose(const char* key, Pose* p) const {
+    if (!has(key)) return;
+    *p = io::readPose(at(key), where(key));
+    const Mat4 m = io::readMatrix(at(key), 4, 4, where(key));
+    const Mat3 r = m.topLeftCorner<3, 3>();
+    if ((r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-12) p->linear() = r;
+  }
+  // A child object, or null when absent.
+  const Json* child(const char* key) const {
+    if (!has(key)) return nullptr;
+    if (!at(key).is_object()) where(key).fail("expected a JSON object");
+    return &at(key);
+  }
+
+ private:
+  const Json& j_;
+  JsonWhere where_;
+};
+
+// A camera matrix: upper triangular with K(2,2) = 1, positive focal lengths.
+Mat3 readK(const Obj& o, const char* key, const Mat3& current) {
+  if (!o.has(key)) return current;
+  const Mat3 k = io::readMat3(o.at(key), o.where(key));
+  if (k(1, 0) != 0 || k(2, 0) != 0 || k(2, 1) != 0 || k(2, 2) != 1 || !(k(0, 0) > 0) || !(k(1, 1) > 0))
+    o.where(key).fail("expected an intrinsic matrix [[alpha, gamma, u0], [0, beta, v0], [0, 0, 1]] with alpha, beta > 0");
+  return k;
+}
+
+void readRig(const Obj& o, CellScene* s) {
+  StereoRig& r = s->rig;
+  r.cam[0].K = readK(o, "K1", r.cam[0].K);
+  r.cam[1].K = readK(o, "K2", r.cam[1].K);
+  for (int k = 0; k < 2; ++k) {
+    const char* key = k == 0 ? "dist1" : "dist2";
+    Vec2 d(r.cam[k].k1, r.cam[k].k2);
+    o.vec<2>(key, &d, -1.0, 1.0);
+    r.cam[k].k1 = d.x();
+    r.cam[k].k2 = d.y();
+  }
+  o.pose("T_c1_b", &r.T_c1_b);
+  o.pose("T_c1_c2", &r.T_c1_c2);
+  o.integer("width", &r.width, 16, kMaxImageWidth);
+  o.integer("height", &r.height, 16, kMaxImageHeight);
+  if (r.width % 2 != 0) o.where("width").fail("expected an even width (UYVY packs pixel pairs)");
+  o.num("fps", &s->fps, 1.0, 120.0);
+  o.num("pixel_noise", &s->pixel_noise, 0.0, 50.0);
+  o.arr("phase_ms", &s->phase_s, 0.0, 1000.0, 1e-3);
+  o.arr("latency_ms", &s->latency_s, 0.0, 1000.0, 1e-3);
+  for (int k = 0; k < 2; ++k)
+    if (s->phase_s[static_cast<std::size_t>(k)] >= 1.0 / s->fps)
+      o.where("phase_ms")[static_cast<std::size_t>(k)].fail("expected a phase shorter than one frame period");
+}
+
+void readFault(const Json& j, const JsonWhere& where, FaultSpec* f) {
+  if (!j.is_object()) where.fail("expected a JSON object");
+  if (!j.contains("kind") || !j.at("kind").is_string())
+    (where / "kind").fail("expected one of camera_drop, camera_occlusion, force_spike, wrench_nan, can_lost_frames, "
+                          "drive_fault, heartbeat_lost");
+  const std::string kind = j.at("kind").get<std::string>();
+  auto window = [&](const Obj& o) {
+    o.num("from_s", &f->from_s, 0.0, 1e6);
+    o.num("to_s", &f->to_s, 0.0, 1e6);
+    if (!o.has("from_s") || !o.has("to_s")) where.fail("a " + kind + " fault needs from_s and to_s");
+    if (!(f->to_s > f->from_s)) o.where("to_s").fail("expected to_s > from_s");
+  };
+  auto instant = [&](const Obj& o) {
+    if (!o.has("t_s")) where.fail("a " + kind + " fault needs t_s");
+    o.num("t_s", &f->t_s, 0.0, 1e6);
+  };
+  if (kind == "camera_drop" || kind == "camera_occlusion") {
+    const bool occ = kind == "camera_occlusion";
+    const Obj o(j, where, occ ? std::initializer_list<const char*>{"kind", "camera", "from_s", "to_s", "rect_px"}
+                              : std::initializer_list<const char*>{"kind", "camera", "from_s", "to_s"});
+    f->kind = occ ? FaultKind::kCameraOcclusion : FaultKind::kCameraDrop;
+    o.integer("camera", &f->camera, 1, 2);
+    window(o);
+    if (occ) {
+      if (!o.has("rect_px")) where.fail("a camera_occlusion fault needs rect_px [x0, y0, x1, y1]");
+      const Json& r = o.at("rect_px");
+      if (!r.is_array() || r.size() != 4) o.where("rect_px").fail("expected [x0, y0, x1, y1] (integers, pixels)");
+      for (std::size_t i = 0; i < 4; ++i) {
+        if (!r[i].is_number_integer() || r[i].get<long long>() < 0 || r[i].get<long long>() > kMaxImageWidth)
+          o.where("rect_px")[i].fail(rangeText("an integer", 0, kMaxImageWidth));
+        f->rect_px[i] = r[i].get<int>();
+      }
+      if (f->rect_px[2] <= f->rect_px[0] || f->rect_px[3] <= f->rect_px[1])
+        o.where("rect_px").fail("expected x1 > x0 and y1 > y0");
+    }
+  } else if (kind == "force_spike") {
+    const Obj o(j, where, {"kind", "from_s", "to_s", "force_n"});
+    f->kind = FaultKind::kForceSpike;
+    window(o);
+    if (!o.has("force_n")) where.fail("a force_spike fault needs force_n [fx, fy, fz]");
+    o.vec<3>("force_n", &f->force_n, -1e4, 1e4);
+  } else if (kind == "wrench_nan") {
+    const Obj o(j, where, {"kind", "from_s", "to_s"});
+    f->kind = FaultKind::kWrenchNan;
+    window(o);
+  } else if (kind == "can_lost_frames") {
+    const Obj o(j, where, {"kind", "t_s", "count"});
+    f->kind = FaultKind::kCanLostFrames;
+    instant(o);
+    o.integer("count", &f->count, 1, 100000);
+  } else if (kind == "drive_fault") {
+    const Obj o(j, where, {"kind", "t_s", "joint", "emcy_code"});
+    f->kind = FaultKind::kDriveFault;
+    instant(o);
+    o.integer("joint", &f->joint, 1, 6);
+    o.integer("emcy_code", &f->emcy_code, 1, 0xFFFF);
+  } else if (kind == "heartbeat_lost") {
+    const Obj o(j, where, {"kind", "t_s", "joint"});
+    f->kind = FaultKind::kHeartbeatLost;
+    instant(o);
+    o.integer("joint", &f->joint, 1, 6);
+  } else {
+    (where / "kind").fail("unknown fault kind '" + kind +
+                          "' (expected camera_drop, camera_occlusion, force_spike, wrench_nan, can_lost_frames, "
+                          "drive_fault, heartbeat_lost)");
+  }
+}
+
+void readScene(const Json& root, const std::string& origin, CellScene* s) {
+  const JsonWhere top{origin, ""};
+  const Obj o(root, top,
+              {"name", "seed", "rig", "pen", "board", "contact", "force_sensor", "robot", "target", "controller", "faults"});
+  o.str("name", &s->name);
+  o.integer("seed", &s->seed, 0, (1LL << 53));
+  if (const Json* j = o.child("rig"))
+    readRig(Obj(*j, top / "rig",
+                {"K1", "K2", "dist1", "dist2", "T_c1_b", "T_c1_c2", "width", "height", "fps", "pixel_noise", "phase_ms",
+                 "latency_ms"}),
+            s);
+  if (const Json* j = o.child("pen")) {
+    const Obj p(*j, top / "pen", {"xy_m", "yaw_deg", "grasp_offset_m"});
+    p.vec<2>("xy_m", &s->pen_xy_m, -3.0, 3.0);
+    p.deg("yaw_deg", &s->pen_yaw_rad, -180.0, 180.0);
+    p.vec<3>("grasp_offset_m", &s->pen_offset_m, -0.01, 0.01);
+  }
+  if (const Json* j = o.child("board")) {
+    const Obj b(*j, top / "board", {"plane", "centre_xy_m", "size_m", "dots_xy_m", "dot_radius_m", "ink_radius_m"});
+    Vec3 p(s->plane.p1, s->plane.p2, s->plane.p4);
+    b.vec<3>("plane", &p, -5.0, 5.0);
+    s->plane = force::BoardPlane{p.x(), p.y(), p.z()};
+    if (s->plane.tilt() > 30.0 * kDeg) b.where("plane").fail("expected a board tilted less than 30 deg (|(p1, p2)| < 0.577)");
+    if (s->plane.p4 < cell::kTableZ_m - 0.5 || s->plane.p4 > cell::kTableZ_m + 0.5)
+      b.where("plane")[2].fail("expected p4 within 0.5 m of the table top");
+    b.vec<2>("centre_xy_m", &s->board_centre_xy_m, -3.0, 3.0);
+    b.vec<2>("size_m", &s->board_size_m, 0.05, 1.5);
+    b.num("dot_radius_m", &s->dot_radius_m, 0.0005, 0.02);
+    b.num("ink_radius_m", &s->ink_radius_m, 0.0002, 0.005);
+    if (b.has("dots_xy_m")) {
+      const Json& d = b.at("dots_xy_m");
+      if (!d.is_array() || d.size() < 2 || d.size() > 12)
+        b.where("dots_xy_m").fail("expected an array of 2 to 12 dots [x, y]");
+      s->dots_xy_m.clear();
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        const Eigen::VectorXd xy = io::readVector(d[i], 2, b.where("dots_xy_m")[i]);
+        s->dots_xy_m.push_back(Vec2(xy(0), xy(1)));
+      }
+    }
+  }
+  if (const Json* j = o.child("contact")) {
+    const Obj c(*j, top / "contact", {"stiffness_n_per_m", "lateral_stiffness_n_per_m", "mu", "mu_static", "stick_speed_m_s"});
+    c.num("stiffness_n_per_m", &s->stiffness_n_per_m, 1.0, 1e6);
+    c.num("lateral_stiffness_n_per_m", &s->lateral_stiffness_n_per_m, 1.0, 1e6);
+    c.num("mu", &s->mu, 0.0, 2.0);
+    c.num("mu_static", &s->mu_static, 0.0, 2.0);
+    c.num("stick_speed_m_s", &s->stick_speed_m_s, 0.0, 1.0);
+    if (s->mu_static < s->mu) c.where("mu_static").fail("expected mu_static >= mu (the kinetic coefficient)");
+  }
+  if (const Json* j = o.child("force_sensor")) {
+    const Obj f(*j, top / "force_sensor", {"noise_n", "noise_nm", "bias_n", "tool_mass_kg"});
+    f.num("noise_n", &s->force_noise_n, 0.0, 50.0);
+    f.num("noise_nm", &s->torque_noise_nm, 0.0, 5.0);
+    f.vec<3>("bias_n", &s->force_bias_n, -100.0, 100.0);
+    f.num("tool_mass_kg", &s->tool_mass_kg, 0.0, 10.0);
+  }
+  if (const Json* j = o.child("robot")) {
+    const Obj r(*j, top / "robot", {"lag_s"});
+    r.num("lag_s", &s->robot_lag_s, 0.0, 2.0);
+  }
+  if (const Json* j = o.child("target")) {
+    const Obj t(*j, top / "target", {"mounted", "inner_corners", "square_m", "border_m", "T_g_t"});
+    t.boolean("mounted", &s->target_mounted);
+    if (t.has("inner_corners")) {
+      const Json& c = t.at("inner_corners");
+      if (!c.is_array() || c.size() != 2 || !c[0].is_number_integer() || !c[1].is_number_integer() ||
+          c[0].get<long long>() < 2 || c[1].get<long long>() < 2 || c[0].get<long long>() > 20 || c[1].get<long long>() > 20)
+        t.where("inner_corners").fail("expected [cols, rows], integers in [2, 20]");
+      s->target_cols = c[0].get<int>();
+      s->target_rows = c[1].get<int>();
+    }
+    t.num("square_m", &s->target_square_m, 0.002, 0.2);
+    t.num("border_m", &s->target_border_m, 0.0, 0.2);
+    t.pose("T_g_t", &s->T_g_t);
+  }
+  if (const Json* j = o.child("controller")) {
+    const Obj c(*j, top / "controller", {"rate_hz", "force_ref_n"});
+    c.integer("rate_hz", &s->rate_hz, 1, 1000);
+    c.num("force_ref_n", &s->force_ref_n, 0.0, 50.0);
+  }
+  if (o.has("faults")) {
+    const Json& f = o.at("faults");
+    if (!f.is_array() || f.size() > 32) o.where("faults").fail("expected an array of at most 32 faults");
+    s->faults.clear();
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      FaultSpec spec;
+      readFault(f[i], o.where("faults")[i], &spec);
+      s->faults.push_back(spec);
+    }
+  }
+  checkScene(*s, top);
+}
+
+}  // namespace
+
+void checkScene(const CellScene& s, const JsonWhere& top) {
+  const Vec2 half = 0.5 * s.board_size_m;
+  for (std::size_t i = 0; i < s.dots_xy_m.size(); ++i) {
+    const Vec2 d = s.dots_xy_m[i] - s.board_centre_xy_m;
+    if (std::abs(d.x()) > half.x() - 0.01 || std::abs(d.y()) > half.y() - 0.01)
+      (top / "board" / "dots_xy_m")[i].fail("expected a dot on the board, 10 mm inside its edge (board.centre_xy_m, size_m)");
+  }
+  // The holder (a 70 mm square block round the pen) stands on the table, not on the board.
+  const double h = 0.5 * cell::kHolderSize_m * (std::abs(std::cos(s.pen_yaw_rad)) + std::abs(std::sin(s.pen_yaw_rad)));
+  const Vec2 pen_rel = s.pen_xy_m - s.board_centre_xy_m;
+  if (std::abs(pen_rel.x()) < half.x() + h && std::abs(pen_rel.y()) < half.y() + h)
+    (top / "pen" / "xy_m").fail("expected the pen's holder beside the board, not on it (board.centre_xy_m, size_m)");
+  for (int k = 0; k < 2; ++k) {
+    const Camera& c = s.rig.cam[k];
+    const Vec2 pp = c.K.block<2, 1>(0, 2);
+    if (pp.x() < 0 || pp.y() < 0 || pp.x() > s.rig.width || pp.y() > s.rig.height)
+      (top / "rig" / (k == 0 ? "K1" : "K2")).fail("expected the principal point inside the image");
+  }
+}
+
+namespace {
+
+Json faultToJson(const FaultSpec& f) {
+  Json j;
+  j["kind"] = toString(f.kind);
+  switch (f.kind) {
+    case FaultKind::kCameraDrop:
+    case FaultKind::kCameraOcclusion:
+      j["camera"] = f.camera;
+      j["from_s"] = f.from_s;
+      j["to_s"] = f.to_s;
+      if (f.kind == FaultKind::kCameraOcclusion) j["rect_px"] = {f.rect_px[0], f.rect_px[1], f.rect_px[2], f.rect_px[3]};
+      break;
+    case FaultKind::kForceSpike:
+      j["from_s"] = f.from_s;
+      j["to_s"] = f.to_s;
+      j["force_n"] = {f.force_n.x(), f.force_n.y(), f.force_n.z()};
+      break;
+    case FaultKind::kWrenchNan:
+      j["from_s"] = f.from_s;
+      j["to_s"] = f.to_s;
+      break;
+    case FaultKind::kCanLostFrames:
+      j["t_s"] = f.t_s;
+      j["count"] = f.count;
+      break;
+    case FaultKind::kDriveFault:
+      j["t_s"] = f.t_s;
+      j["joint"] = f.joint;
+      j["emcy_code"] = f.emcy_code;
+      break;
+    case FaultKind::kHeartbeatLost:
+      j["t_s"] = f.t_s;
+      j["joint"] = f.joint;
+      break;
+  }
+  return j;
+}
+
+}  // namespace
+
+const char* toString(FaultKind k) {
+  switch (k) {
+    case FaultKind::kCameraDrop: return "camera_drop";
+    case FaultKind::kCameraOcclusion: return "camera_occlusion";
+    case FaultKind::kForceSpike: return "force_spike";
+    case FaultKind::kWrenchNan: return "wrench_nan";
+    case FaultKind::kCanLostFrames: return "can_lost_frames";
+    case FaultKind::kDriveFault: return "drive_fault";
+    case FaultKind::kHeartbeatLost: return "heartbeat_lost";
+  }
+  return "?";
+}
+
+CellScene defaultScene() {
+  CellScene s;
+  s.rig = cell::defaultRig();
+  const Vec3 p = cell::thesisBoardPlane();
+  s.plane = force::BoardPlane{p.x(), p.y(), p.z()};
+  // Four dots in the area where the cameras see the tool (thesis_cell.hpp: X 0.88-1.22,
+  // |Y| <= 0.12), listed along the shortest open path from the dot nearest the pen.
+  s.dots_xy_m = {Vec2(0.96, 0.00), Vec2(0.98, 0.10), Vec2(1.12, 0.11), Vec2(1.16, 0.02)};
+  s.target_cols = cell::kTargetCols;
+  s.target_rows = cell::kTargetRows;
+  s.target_square_m = cell::kTargetSquare_m;
+  s.target_border_m = cell::kTargetBorder_m;
+  s.T_g_t = cell::targetOnGripper();
+  return s;
+}
+
+bool validScene(const CellScene& scene, const std::string& origin, std::string* error) {
+  try {
+    checkScene(scene, JsonWhere{origin, ""});
+    return true;
+  } catch (const io::IoError& e) {
+    *error = e.what();
+  }
+  return false;
+}
+
+bool parseScene(const std::string& text, const std::string& origin, CellScene* out, std::string* error) {
+  try {
+    CellScene s = *out;
+    readScene(io::parseJson(text, origin), origin, &s);
+    *out = std::move(s);
+    return true;
+  } catch (const io::IoError& e) {
+    *error = e.what();
+  } catch (const std::exception& e) {
+    *error = origin + ": " + e.what();
+  }
+  return false;
+}
+
+bool loadScene(const std::string& path, CellScene* out, std::string* error) {
+  std::string text;
+  try {
+    text = io::readFile(path);
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
+  }
+  return parseScene(text, path, out, error);
+}
+
+std::string sceneToJson(const CellScene& s) {
+  Json j;
+  j["name"] = s.name;
+  j["seed"] = s.seed;
+  const StereoRig& r = s.rig;
+  j["rig"] = {{"K1", io::matrixToJson(r.cam[0].K)},
+              {"K2", io::matrixToJson(r.cam[1].K)},
+              {"dist1", {r.cam[0].k1, r.cam[0].k2}},
+              {"dist2", {r.cam[1].k1, r.cam[1].k2}},
+              {"T_c1_b", io::poseToJson(r.T_c1_b)},
+              {"T_c1_c2", io::poseToJson(r.T_c1_c2)},
+              {"width", r.width},
+              {"height", r.height},
+              {"fps", s.fps},
+              {"pixel_noise", s.pixel_noise},
+              {"phase_ms", {s.phase_s[0] * 1e3, s.phase_s[1] * 1e3}},
+              {"latency_ms", {s.latency_s[0] * 1e3, s.latency_s[1] * 1e3}}};
+  j["pen"] = {{"xy_m", {s.pen_xy_m.x(), s.pen_xy_m.y()}},
+              {"yaw_deg", s.pen_yaw_rad / kDeg},
+              {"grasp_offset_m", {s.pen_offset_m.x(), s.pen_offset_m.y(), s.pen_offset_m.z()}}};
+  Json dots = Json::array();
+  for (const Vec2& d : s.dots_xy_m) dots.push_back({d.x(), d.y()});
+  j["board"] = {{"plane", {s.plane.p1, s.plane.p2, s.plane.p4}},
+                {"centre_xy_m", {s.board_centre_xy_m.x(), s.board_centre_xy_m.y()}},
+                {"size_m", {s.board_size_m.x(), s.board_size_m.y()}},
+                {"dots_xy_m", dots},
+                {"dot_radius_m", s.dot_radius_m},
+                {"ink_radius_m", s.ink_radius_m}};
+  j["contact"] = {{"stiffness_n_per_m", s.stiffness_n_per_m},
+                  {"lateral_stiffness_n_per_m", s.lateral_stiffness_n_per_m},
+                  {"mu", s.mu},
+                  {"mu_static", s.mu_static},
+                  {"stick_speed_m_s", s.stick_speed_m_s}};
+  j["force_sensor"] = {{"noise_n", s.force_noise_n},
+                       {"noise_nm", s.torque_noise_nm},
+                       {"bias_n", {s.force_bias_n.x(), s.force_bias_n.y(), s.force_bias_n.z()}},
+                       {"tool_mass_kg", s.tool_mass_kg}};
+  j["robot"] = {{"lag_s", s.robot_lag_s}};
+  j["target"] = {{"mounted", s.target_mounted},
+                 {"inner_corners", {s.target_cols, s.target_rows}},
+                 {"square_m", s.target_square_m},
+                 {"border_m", s.target_border_m},
+                 {"T_g_t", io::poseToJson(s.T_g_t)}};
+  j["controller"] = {{"rate_hz", s.rate_hz}, {"force_ref_n", s.force_ref_n}};
+  Json faults = Json::array();
+  for (const FaultSpec& f : s.faults) faults.push_back(faultToJson(f));
+  j["faults"] = faults;
+  return j.dump(2) + "\n";
+}
+
+Pose holderPose(const CellScene& scene) { return cell::holderOnTable(scene.pen_xy_m, scene.pen_yaw_rad); }
+
+}  // namespace vgfc::sim

@@ -1,0 +1,133 @@
+#include "hal/sim/truth.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "cell/thesis_cell.hpp"
+#include "io/pgm.hpp"
+
+namespace vgfc::sim {
+namespace {
+
+using nlohmann::json;
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+double segmentDistance(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double s = l2 > 0.0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (p - (a + s * ab)).norm();
+}
+
+bool readTriple(const json& j, Vec3* out) {
+  if (!j.is_array() || j.size() != 3) return false;
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!j[i].is_number()) return false;
+    (*out)[static_cast<int>(i)] = j[i].get<double>();
+  }
+  return out->allFinite();
+}
+
+}  // namespace
+
+void summarizeTruth(const SimCell& cell, json* summary) {
+  json& s = *summary;
+  const CellScene& scene = cell.scene();
+  const TruthLog& t = cell.truth();
+
+  // The grasp.
+  json& grasp = s["grasp"];
+  grasp["grasped"] = t.grasped;
+  if (t.grasped) {
+    const Pose nominal = cell::graspInHolder();
+    const Vec3 dp = (t.T_o_g.translation() - nominal.translation()) * 1e3;
+    grasp["pos_err_mm"] = {dp.x(), dp.y(), dp.z()};
+    const Mat3 r_b_act = cell.holderPose().linear() * t.T_o_g.linear();
+    const Mat3 r_b_nom = cell.holderPose().linear() * nominal.linear();
+    const Mat3 rel = r_b_act * r_b_nom.transpose();
+    grasp["yaw_err_deg"] = std::atan2(rel(1, 0), rel(0, 0)) * kRadToDeg;
+    const Vec3 tip = (t.T_g_p.translation() - cell::penInGripper().translation()) * 1e3;
+    grasp["tip_offset_mm"] = {tip.x(), tip.y(), tip.z()};
+    grasp["closed_at_s"] = t.grasp_t_s;
+  } else {
+    grasp["pos_err_mm"] = nullptr;
+    grasp["yaw_err_deg"] = nullptr;
+  }
+
+  // The force over the draw phase.
+  json& draw = s["draw"];
+  double f_ref = scene.force_ref_n;
+  if (draw.is_object() && draw.contains("force_ref_n") && draw["force_ref_n"].is_number())
+    f_ref = draw["force_ref_n"].get<double>();
+  else
+    draw["force_ref_n"] = f_ref;
+  draw["truth_draw_s"] = t.draw_s;
+  if (t.draw_s > 0.0) {
+    const double mean = t.draw_f_dt / t.draw_s, mean2 = t.draw_f2_dt / t.draw_s;
+    draw["force_rms_err_n"] = std::sqrt(std::max(0.0, mean2 - 2.0 * f_ref * mean + f_ref * f_ref));
+    draw["force_max_overshoot_n"] = std::max(0.0, t.draw_f_max - f_ref);
+    draw["force_mean_n"] = mean;
+  } else {
+    draw["force_rms_err_n"] = nullptr;
+    draw["force_max_overshoot_n"] = nullptr;
+  }
+  draw["contact_lost_s"] = t.draw_lost_s;
+
+  // The ink against the segments between consecutive listed dots, in board coordinates.
+  std::vector<Vec2> dots;
+  for (const Vec2& d : scene.dots_xy_m) dots.push_back(cell.baseToBoard(d));
+  if (t.trace_count > 0 && dots.size() >= 2) {
+    double sum2 = 0.0, worst = 0.0;
+    std::vector<double> nearest(dots.size(), std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < t.trace_count; ++i) {
+      const Vec2 p = cell.baseToBoard(t.trace[i]);
+      double d = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k + 1 < dots.size(); ++k) d = std::min(d, segmentDistance(p, dots[k], dots[k + 1]));
+      sum2 += d * d;
+      worst = std::max(worst, d);
+      for (std::size_t k = 0; k < dots.size(); ++k) nearest[k] = std::min(nearest[k], (p - dots[k]).norm());
+    }
+    draw["line_rms_dev_mm"] = std::sqrt(sum2 / static_cast<double>(t.trace_count)) * 1e3;
+    draw["line_max_dev_mm"] = worst * 1e3;
+    draw["dot_max_err_mm"] = *std::max_element(nearest.begin(), nearest.end()) * 1e3;
+    json per_dot = json::array();
+    for (double n : nearest) per_dot.push_back(n * 1e3);
+    draw["dot_err_mm"] = per_dot;
+  } else {
+    draw["line_rms_dev_mm"] = nullptr;
+    draw["line_max_dev_mm"] = nullptr;
+    draw["dot_max_err_mm"] = nullptr;
+  }
+  draw["ink_points"] = t.trace_count;
+
+  // The plane.
+  json& plane = s["plane"];
+  const force::BoardPlane truth = scene.plane;
+  plane["truth"] = {truth.p1, truth.p2, truth.p4};
+  Vec3 est;
+  if (plane.is_object() && plane.contains("estimate") && readTriple(plane["estimate"], &est)) {
+    const force::BoardPlane e{est.x(), est.y(), est.z()};
+    plane["slope_err_deg"] = force::slopeAngleBetween(e, truth) * kRadToDeg;
+    Vec2 c = Vec2::Zero();
+    for (const Vec2& d : scene.dots_xy_m) c += d;
+    if (!scene.dots_xy_m.empty()) c /= static_cast<double>(scene.dots_xy_m.size());
+    plane["offset_err_mm"] = std::abs(e.height(c.x(), c.y()) - truth.height(c.x(), c.y())) * 1e3;
+  } else {
+    plane["slope_err_deg"] = nullptr;
+    plane["offset_err_mm"] = nullptr;
+  }
+}
+
+bool writeBoardImage(const SimCell& cell, const std::string& path, std::string* error) {
+  try {
+    io::writePgm(path, cell.ink().view());
+    return true;
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
+  }
+}
+
+}  // namespace vgfc::sim
