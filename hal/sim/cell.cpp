@@ -253,7 +253,7 @@ void SimCell::updateGripper() {
     const double s = to_tcp.dot(axis);
     const double lateral = (to_tcp - s * axis).norm();
     const bool along = axis.dot(Vec3(0, 0, -1)) > std::cos(20.0 * M_PI / 180.0);
-    if (lateral < 0.012 && s > 0.03 && s < cell::kPenLength_m - 0.01 && along) {
+    if (lateral < 0.012 && s > 0.03 && s < cell::kPenLength_m - 0.02 && along) {
       T_g_p_ = T_g_p;
       pen_state_ = PenState::kInGripper;
       tip_prev_b_ = T_b_p_.translation();
