@@ -1,0 +1,177 @@
+// Faults from the scene file reach the controller through the same path as on the real cell:
+// the firmware's loop (src/firmware) runs on the sim board's assembly, and each fault shows up
+// in the device driver that would see it on the cell and then in the supervisor's verdict:
+//   heartbeat_lost   the CANopen master's heartbeat consumer      -> heartbeat_lost, stop
+//   drive_fault      the drive's EMCY and statusword at the master -> drive_emergency, stop
+//   can_lost_frames  SYNCs that never reach the drives: no TPDOs   -> drive_feedback_lost, stop
+//   force_spike      JR3 counts beyond the force limit             -> force_limit, e-stop
+//   wrench_nan       counts the JR3 cannot represent: saturation   -> force_saturated, e-stop
+//   camera_drop      no frame from the camera                      -> camera_watchdog, stop
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "firmware/exit_codes.hpp"
+#include "firmware/firmware.hpp"
+#include "unit/test_sim_harness.hpp"
+
+namespace vgfc {
+namespace {
+
+using firmware::MissionOutput;
+using firmware::MissionState;
+using firmware::TickInputs;
+
+// Holds the arm where it started, watching the cameras (their watchdog runs), for 4 s.
+class WatchMission : public firmware::Mission {
+ public:
+  const char* name() const override { return "watch"; }
+  bool init(const firmware::MissionContext&, std::string*) override { return true; }
+  void start(const TickInputs& in) override {
+    q0_ = in.joints->q_rad;
+    t0_ = in.t_s;
+  }
+  void step(const TickInputs& in, MissionOutput* out) override {
+    out->q_cmd_rad = q0_;
+    out->phase = "hold";
+    out->state = in.t_s - t0_ > 4.0 ? MissionState::kDone : MissionState::kRunning;
+  }
+  bool needsCameras() const override { return true; }
+
+ private:
+  Joints q0_ = Joints::Zero();
+  double t0_ = 0.0;
+};
+
+struct Outcome {
+  int code = -1;
+  safety::FaultKind kind = safety::FaultKind::kNone;
+  double t_s = 0.0;
+  hal::JointFaults joint_faults;
+};
+
+Outcome runWith(const sim::FaultSpec& fault) {
+  sim::CellScene s = sim::defaultScene();
+  s.faults = {fault};
+  test::SimHarness h;
+  Outcome o;
+  if (!h.init(s)) return o;
+  safety::ParamTable params;
+  WatchMission mission;
+  EXPECT_TRUE(firmware::registerFirmwareParams(&params));
+  firmware::FirmwareConfig fc;
+  fc.quiet = true;
+  auto fw = std::make_unique<firmware::Firmware>(h.hal, &mission, &params, fc);
+  std::string err;
+  EXPECT_EQ(fw->init(&err), 0) << err;
+  o.code = fw->run();
+  o.kind = fw->supervisor().cause().kind;
+  o.t_s = hal::toSeconds(fw->supervisor().cause().t_ns);
+  o.joint_faults = h.hal.joints->faults();
+  return o;
+}
+
+TEST(SimFaults, NoFaultRunsToTheEnd) {
+  sim::FaultSpec none;  // a camera drop long after the run
+  none.kind = sim::FaultKind::kCameraDrop;
+  none.from_s = 100;
+  none.to_s = 101;
+  const Outcome o = runWith(none);
+  EXPECT_EQ(o.code, firmware::kExitDone);
+  EXPECT_EQ(o.kind, safety::FaultKind::kNone);
+}
+
+TEST(SimFaults, LostHeartbeatAtTheCanMaster) {
+  sim::FaultSpec f;
+  f.kind = sim::FaultKind::kHeartbeatLost;
+  f.t_s = 1.5;
+  f.joint = 2;
+  const Outcome o = runWith(f);
+  EXPECT_EQ(o.code, firmware::kExitFailed);
+  EXPECT_EQ(o.kind, safety::FaultKind::kHeartbeatLost);
+  EXPECT_TRUE(o.joint_faults.bits & hal::kJointHeartbeatLost);
+  EXPECT_EQ(o.joint_faults.joint_mask & 0x02, 0x02);
+  // The consumer's 60 ms timeout after the last heartbeat (every 20 ms) before 1.5 s.
+  EXPECT_GT(o.t_s, 1.5 + 0.040);
+  EXPECT_LT(o.t_s, 1.5 + 0.070);
+}
+
+TEST(SimFaults, DriveFaultAsItsEmergencyMessage) {
+  sim::FaultSpec f;
+  f.kind = sim::FaultKind::kDriveFault;
+  f.t_s = 1.5;
+  f.joint = 3;
+  f.emcy_code = 0x2310;  // CiA 402: continuous over-current
+  const Outcome o = runWith(f);
+  EXPECT_EQ(o.code, firmware::kExitFailed);
+  EXPECT_EQ(o.kind, safety::FaultKind::kDriveEmergency);
+  EXPECT_TRUE(o.joint_faults.bits & hal::kJointEmergency);
+  EXPECT_TRUE(o.joint_faults.bits & hal::kJointDriveFault);
+  EXPECT_EQ(o.joint_faults.emcy_code, 0x2310);
+  EXPECT_EQ(o.joint_faults.joint_mask & 0x04, 0x04);
+  EXPECT_LT(o.t_s, 1.5 + 0.012);
+}
+
+TEST(SimFaults, LostCanFramesAsMissingFeedback) {
+  sim::FaultSpec f;
+  f.kind = sim::FaultKind::kCanLostFrames;
+  f.t_s = 1.5;
+  f.count = 21;  // three cycles of six RPDOs and a SYNC
+  const Outcome o = runWith(f);
+  EXPECT_EQ(o.code, firmware::kExitFailed);
+  EXPECT_EQ(o.kind, safety::FaultKind::kDriveFeedbackLost);
+  EXPECT_TRUE(o.joint_faults.bits & hal::kJointFeedbackLost);
+}
+
+TEST(SimFaults, ForceSpikeAsJr3CountsBeyondTheLimit) {
+  sim::FaultSpec f;
+  f.kind = sim::FaultKind::kForceSpike;
+  f.from_s = 1.5;
+  f.to_s = 1.52;
+  f.force_n = Vec3(0, 0, 90);
+  const Outcome o = runWith(f);
+  EXPECT_EQ(o.code, firmware::kExitEStop);
+  EXPECT_EQ(o.kind, safety::FaultKind::kForceLimit);
+  EXPECT_LT(o.t_s, 1.52);
+}
+
+TEST(SimFaults, NanWrenchAsSaturatedJr3Counts) {
+  // Through the decoder alone: every axis saturated, the counts zero.
+  sim::CellScene s = sim::defaultScene();
+  sim::FaultSpec f;
+  f.kind = sim::FaultKind::kWrenchNan;
+  f.from_s = 0.1;
+  f.to_s = 0.2;
+  s.faults = {f};
+  test::SimHarness h;
+  ASSERT_TRUE(h.init(s));
+  h.run(0.12);
+  EXPECT_EQ(h.wrench.saturated_mask, 0x3f);
+  EXPECT_TRUE(h.wrench.force_n.allFinite());
+  h.run(0.1);
+  EXPECT_EQ(h.wrench.saturated_mask, 0);
+  // And in the loop.
+  f.from_s = 1.5;
+  f.to_s = 1.6;
+  const Outcome o = runWith(f);
+  EXPECT_EQ(o.code, firmware::kExitEStop);
+  EXPECT_EQ(o.kind, safety::FaultKind::kForceSaturated);
+  EXPECT_LT(o.t_s, 1.5 + 0.005);
+}
+
+TEST(SimFaults, DroppedFramesTripTheCameraWatchdog) {
+  sim::FaultSpec f;
+  f.kind = sim::FaultKind::kCameraDrop;
+  f.camera = 2;
+  f.from_s = 1.5;
+  f.to_s = 2.5;
+  const Outcome o = runWith(f);
+  EXPECT_EQ(o.code, firmware::kExitFailed);
+  EXPECT_EQ(o.kind, safety::FaultKind::kCameraWatchdog);
+  // 300 ms (SAFE_CAM_WD_MS) after camera 2's last frame before 1.5 s and its latency.
+  EXPECT_GT(o.t_s, 1.5 + 0.25);
+  EXPECT_LT(o.t_s, 1.5 + 0.35);
+}
+
+}  // namespace
+}  // namespace vgfc
