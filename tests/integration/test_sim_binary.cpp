@@ -1,0 +1,174 @@
+// The sim board's binary with scene files (DESIGN 7.2, 7.3, 7.5): --dump-scene prints a valid
+// scene that reads back to the same bytes (and mounts the target for --mission calibrate); a
+// bad scene exits 2 naming the file and the key; the scene's controller section sets the loop
+// rate and the force reference; two runs of one scene and seed write byte-identical telemetry
+// and another seed does not; the process allocates nothing after the seal however long it
+// runs; each fault scene of tests/scenes ends the run with its fault in summary.json and the
+// exit code of its severity. `make test` builds build/sim/vgfc before it runs this.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+const std::string kSim = "build/sim/vgfc";
+
+std::string readAll(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string tempDir() {
+  char dir[] = "/tmp/vgfc-sim-XXXXXX";
+  EXPECT_NE(mkdtemp(dir), nullptr);
+  return dir;
+}
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+};
+
+// Runs the sim binary with the arguments (shell words), stdout and stderr captured.
+Outcome vgfc(const std::string& args) {
+  const std::string dir = tempDir();
+  const std::string cmd = kSim + " " + args + " >" + dir + "/out 2>" + dir + "/err </dev/null";
+  const int status = std::system(cmd.c_str());
+  Outcome r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = readAll(dir + "/out");
+  r.err = readAll(dir + "/err");
+  std::system(("rm -rf " + dir).c_str());
+  return r;
+}
+
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+bool built() {
+  if (access(kSim.c_str(), X_OK) == 0) return true;
+  ADD_FAILURE() << kSim << " is not built (make all)";
+  return false;
+}
+
+TEST(SimBinary, DumpSceneIsAValidSceneThatReadsBackToTheSameBytes) {
+  if (!built()) return;
+  const Outcome dump = vgfc("--dump-scene");
+  ASSERT_EQ(dump.code, 0) << dump.err;
+  const nlohmann::json j = nlohmann::json::parse(dump.out);
+  EXPECT_EQ(j["rig"]["K1"][0][0], 816.5573);
+  EXPECT_EQ(j["contact"]["stiffness_n_per_m"], 400.0);
+  EXPECT_EQ(j["controller"]["force_ref_n"], 2.0);
+  EXPECT_EQ(j["target"]["mounted"], false);
+  const std::string dir = tempDir();
+  write(dir + "/scene.json", dump.out);
+  const Outcome again = vgfc("--scene " + dir + "/scene.json --dump-scene");
+  EXPECT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, dump.out);
+  // --seed and --mission calibrate are part of the effective scene.
+  const nlohmann::json c = nlohmann::json::parse(vgfc("--mission calibrate --seed 9 --dump-scene").out);
+  EXPECT_EQ(c["target"]["mounted"], true);
+  EXPECT_EQ(c["seed"], 9);
+}
+
+TEST(SimBinary, BadSceneExitsTwoNamingTheFileAndTheKey) {
+  if (!built()) return;
+  const std::string dir = tempDir();
+  write(dir + "/a.json", R"({"board": {"dots_xy_m": [[0.96, 0.0], [1.0, "y"]]}})");
+  write(dir + "/b.json", R"({"controller": {"rate_hz": 5000}})");
+  write(dir + "/c.json", R"({"faults": [{"kind": "heartbeat_lost", "t_s": 1}]} trailing)");
+  const struct {
+    std::string file, says;
+  } cases[] = {{"a.json", "a.json: board.dots_xy_m[1][1]: expected a number"},
+               {"b.json", "b.json: controller.rate_hz: expected an integer in [1, 1000]"},
+               {"c.json", "c.json: invalid JSON"},
+               {"missing.json", "missing.json"}};
+  for (const auto& c : cases) {
+    for (const std::string extra : {"", " --dump-scene"}) {
+      const Outcome r = vgfc("--scene " + dir + "/" + c.file + extra);
+      EXPECT_EQ(r.code, 2) << c.file << extra;
+      EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+    }
+  }
+}
+
+nlohmann::json summaryOf(const std::string& dir) { return nlohmann::json::parse(readAll(dir + "/summary.json")); }
+
+TEST(SimBinary, ControllerSectionSetsTheRateAndTheForceReference) {
+  if (!built()) return;
+  const std::string dir = tempDir();
+  write(dir + "/s.json", R"({"name": "slow", "seed": 4, "controller": {"rate_hz": 15, "force_ref_n": 3.5}})");
+  const Outcome r = vgfc("--scene " + dir + "/s.json --out " + dir + "/run --param MIS_HOLD_S=1 --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json s = summaryOf(dir + "/run");
+  EXPECT_NEAR(s["loop"]["rate_hz"].get<double>(), 15.0, 1e-6);
+  EXPECT_EQ(s["scene"], "slow");
+  EXPECT_EQ(s["seed"], 4);
+  EXPECT_EQ(s["draw"]["force_ref_n"], 3.5);
+  EXPECT_TRUE(s["fault"].is_null()) << s["fault"];  // no heartbeat or watchdog trouble at 15 Hz
+  EXPECT_EQ(s["plane"]["truth"][2], 1.237);
+  EXPECT_EQ(s["board_image"], "board.pgm");
+  EXPECT_EQ(readAll(dir + "/run/board.pgm").substr(0, 2), "P5");
+}
+
+TEST(SimBinary, SameSceneAndSeedGiveByteIdenticalTelemetry) {
+  if (!built()) return;
+  std::string csv[3];
+  for (int i = 0; i < 3; ++i) {
+    const std::string dir = tempDir();
+    const Outcome r = vgfc("--out " + dir + " --param MIS_HOLD_S=2 --quiet --seed " + (i < 2 ? "5" : "6"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    csv[i] = readAll(dir + "/telemetry.csv");
+  }
+  EXPECT_GT(csv[0].size(), 50000u);
+  EXPECT_EQ(csv[0], csv[1]);
+  EXPECT_NE(csv[0], csv[2]);
+}
+
+TEST(SimBinary, NothingIsAllocatedAfterTheSealHoweverLongItRuns) {
+  if (!built()) return;
+  for (const char* hold : {"1", "12"}) {
+    const std::string dir = tempDir();
+    const Outcome r = vgfc(std::string("--out ") + dir + " --quiet --param MIS_HOLD_S=" + hold);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(summaryOf(dir)["loop"]["heap_allocs_after_seal"], 0) << "hold " << hold << " s";
+  }
+}
+
+TEST(SimBinary, FaultScenesEndTheRunWithTheirFault) {
+  if (!built()) return;
+  const struct {
+    const char* scene;
+    const char* kind;
+    int code;
+  } cases[] = {{"fault_heartbeat", "heartbeat_lost", 1},      {"fault_drive", "drive_emergency", 1},
+               {"fault_can_frames", "drive_feedback_lost", 1}, {"fault_force_spike", "force_limit", 4},
+               {"fault_wrench_nan", "force_saturated", 4}};
+  for (const auto& c : cases) {
+    const std::string dir = tempDir();
+    const Outcome r = vgfc(std::string("--scene tests/scenes/") + c.scene + ".json --out " + dir + " --quiet --param MIS_HOLD_S=3");
+    EXPECT_EQ(r.code, c.code) << c.scene << ": " << r.err;
+    const nlohmann::json s = summaryOf(dir);
+    ASSERT_TRUE(s["fault"].is_object()) << c.scene;
+    EXPECT_EQ(s["fault"]["kind"], c.kind) << c.scene;
+    EXPECT_EQ(s["scene"], c.scene);
+    const double t = s["fault"]["t_s"].get<double>();
+    EXPECT_GT(t, 1.49) << c.scene;
+    EXPECT_LT(t, 1.6) << c.scene;
+  }
+  // The camera faults only matter to a mission that watches the cameras (tests/unit/
+  // test_sim_faults.cpp); here they must parse and run.
+  for (const char* scene : {"fault_camera_drop", "fault_camera_occlusion"}) {
+    const Outcome r = vgfc(std::string("--scene tests/scenes/") + scene + ".json --quiet --param MIS_HOLD_S=1");
+    EXPECT_EQ(r.code, 0) << scene << ": " << r.err;
+  }
+}
+
+}  // namespace
