@@ -313,23 +313,25 @@ void SimCell::substep(double t_s, double h) {
   Vec3 f_contact_b = Vec3::Zero();
   Vec3 tip_b = T_b_p_.translation();
   if (held) {
-    contact_.update(tip_b, (tip_b - tip_prev_b_) / h);
+    // The board is its rectangle on the plane (2.46 holds over it; beyond its edges there is
+    // nothing to press on).
+    const Vec2 rel = tip_b.head<2>() - scene_.board_centre_xy_m;
+    const bool over_board =
+        std::abs(rel.x()) < 0.5 * scene_.board_size_m.x() && std::abs(rel.y()) < 0.5 * scene_.board_size_m.y();
+    contact_.update(over_board ? tip_b : Vec3(tip_b.x(), tip_b.y(), 1e3), (tip_b - tip_prev_b_) / h);
     tip_prev_b_ = tip_b;
     in_contact_ = contact_.inContact();
     if (in_contact_) {
       f_contact_b = contact_.forceOnTool();
       tip_b = contact_.tip();
-      const Vec2 rel = tip_b.head<2>() - scene_.board_centre_xy_m;
-      if (std::abs(rel.x()) < 0.5 * scene_.board_size_m.x() && std::abs(rel.y()) < 0.5 * scene_.board_size_m.y()) {
-        stampInk(tip_b);
-        const Vec2 xy = tip_b.head<2>();
-        if (truth_.trace_count == 0 || (xy - last_trace_xy_).norm() >= kTraceStep_m) {
-          if (truth_.trace_count < truth_.trace.size()) {
-            truth_.trace[truth_.trace_count++] = xy;
-            last_trace_xy_ = xy;
-          } else {
-            truth_.trace_full = true;
-          }
+      stampInk(tip_b);
+      const Vec2 xy = tip_b.head<2>();
+      if (truth_.trace_count == 0 || (xy - last_trace_xy_).norm() >= kTraceStep_m) {
+        if (truth_.trace_count < truth_.trace.size()) {
+          truth_.trace[truth_.trace_count++] = xy;
+          last_trace_xy_ = xy;
+        } else {
+          truth_.trace_full = true;
         }
       }
     } else {

@@ -149,6 +149,7 @@ TEST(SimGripper, CatchesThePenWithTheActualRelativePose) {
   h.hal.gripper->setClosed(true);
   h.tick();
   ASSERT_EQ(h.world().penState(), sim::PenState::kInGripper);
+  EXPECT_FALSE(h.world().inContact());  // the pen's tip is below the board's plane, but not over it
   const Pose expected_T_g_p = T_b_g.inverse() * T_b_p0;
   EXPECT_LT((h.world().truth().T_g_p.matrix() - expected_T_g_p.matrix()).cwiseAbs().maxCoeff(), 1e-6);
   // The truth: the gripper's pose in the holder's frame against the nominal grasp.
