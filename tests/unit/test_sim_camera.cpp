@@ -208,5 +208,33 @@ TEST(SimCamera, DroppedFramesAreSequenceGapsAndOcclusionsGreyTheirRectangle) {
   EXPECT_EQ(seq2, expected);
 }
 
+// Lockstep: one scene and seed give the same frames and the same JR3 counts, byte for byte;
+// another seed gives other noise.
+TEST(SimCamera, SameSeedSameBytes) {
+  auto record = [](std::uint64_t seed) {
+    sim::CellScene s = sim::defaultScene();
+    s.seed = seed;
+    SimHarness h;
+    std::vector<std::uint8_t> bytes;
+    if (!h.init(s) || !h.enable()) return bytes;
+    h.q_cmd[0] += 0.05;  // something moves
+    for (int k = 0; k < 150; ++k) {
+      h.tick();
+      for (int c = 0; c < 2; ++c) {
+        hal::Frame f;
+        if (h.hal.cameras[static_cast<std::size_t>(c)]->grab(&f) != hal::CameraStatus::kNewFrame) continue;
+        for (int y = 0; y < f.image.height; ++y) bytes.insert(bytes.end(), f.image.row(y), f.image.row(y) + f.image.width);
+      }
+      const auto* w = reinterpret_cast<const std::uint8_t*>(h.wrench.force_n.data());
+      bytes.insert(bytes.end(), w, w + 3 * sizeof(double));
+    }
+    return bytes;
+  };
+  const std::vector<std::uint8_t> a = record(3), b = record(3), c = record(4);
+  EXPECT_GT(a.size(), 20u * 320 * 240);
+  EXPECT_TRUE(a == b);
+  EXPECT_FALSE(a == c);
+}
+
 }  // namespace
 }  // namespace vgfc
