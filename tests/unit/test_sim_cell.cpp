@@ -7,6 +7,7 @@
 // serves every JR3 filter channel; a whole run allocates nothing.
 #include <gtest/gtest.h>
 
+#include <cfenv>
 #include <cmath>
 
 #include "base/heap.hpp"
@@ -299,6 +300,8 @@ TEST(SimContact, ServesEveryJr3FilterChannel) {
   }
 }
 
+// Also with floating-point traps on (the firmware's --trap-fp): a grasp, a lift, pressing and
+// sliding on the board, frames of both cameras.
 TEST(SimCell, AWholeRunAllocatesNothingAfterInit) {
   const sim::CellScene s = sim::defaultScene();
   SimHarness h;
@@ -306,11 +309,14 @@ TEST(SimCell, AWholeRunAllocatesNothingAfterInit) {
   ASSERT_TRUE(h.enable());
   ASSERT_TRUE(h.moveTo(graspPose(s), 1.0));  // warm: every code path once
   heap::Probe probe;
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
   h.hal.gripper->setClosed(true);
   ASSERT_TRUE(h.moveTo(above(graspPose(s), 0.1), 1.0));
   pressOnBoard(h, s, Vec2(1.0, 0.05), 0.004, true);
   hal::Frame f;
   for (int k = 0; k < 2; ++k) h.hal.cameras[static_cast<std::size_t>(k)]->grab(&f);
+  ASSERT_TRUE(h.moveTo(cell::pointingDown(Vec3(1.05, 0.06, 1.24), 0.3), 1.0));  // slides, then lifts
+  fedisableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
   EXPECT_EQ(probe.count(), 0u);
 }
 
