@@ -24,17 +24,19 @@ constexpr std::uint8_t kInkTexel = 141;  // 0.85 * 141 / 255 = 0.47: a red or bl
 constexpr double kInkStep_m = 0.00025;
 constexpr double kTraceStep_m = 0.0005;
 constexpr std::size_t kTraceCapacity = 1 << 16;
-// The fingers: 20 x 8 x 40 mm, from the body down to 10 mm below the tool centre point; closed
+// The fingers: 12 x 8 x 32 mm, from the body down to 2 mm below the tool centre point; closed
 // they touch the pen's sides, open they stand 30 mm off the axis.
-const Vec3 kFingerSize(0.020, 0.008, 0.040);
+const Vec3 kFingerSize(0.012, 0.008, 0.032);
+const double kFingerCentreZ = -0.014;
 constexpr double kFingerClosedY = 0.5 * cell::kPenWidth_m + 0.004;
 constexpr double kFingerOpenY = 0.030;
 // The flange and the JR3 above the gripper body.
 const Vec3 kWristCentre_g(0.0, 0.0, -0.160);
 const Vec3 kWristSize(0.090, 0.090, 0.080);
-// The pen: its body above an 8 mm felt tip; a black band 8 mm wide round it at the tip mark.
+// The pen: its body above an 8 mm felt tip; a black band 20 mm wide round it at the tip mark
+// (about as tall as it is wide in the images: a compact blob).
 constexpr double kFeltLength_m = 0.008;
-constexpr double kBandHalf_m = 0.004;
+constexpr double kBandHalf_m = 0.010;
 
 Mat3 rotZ(double a) { return rotationFromAngleAxis(Vec3(0, 0, a)); }
 Pose translation(const Vec3& t) { return makePose(Mat3::Identity(), t); }
@@ -138,7 +140,7 @@ void SimCell::buildScene() {
   Texture& face = s.patch(h + static_cast<int>(BoxFace::kNegZ)).texture;  // face axes (-x_o, y_o)
   for (const Vec2& m : cell::holderMarks()) face.addDisc(Vec2(-m.x(), m.y()), cell::kHolderMarkRadius_m, kBlack);
 
-  // The pen: light body, darker felt tip, a black band at the tip mark.
+  // The pen: light body, darker felt tip, the black band at the tip mark.
   pen_body_ = s.addBody(T_b_p_);
   Texture plastic;
   plastic.reflectance = 0.8;
@@ -180,7 +182,7 @@ void SimCell::buildScene() {
   Texture finger;
   finger.reflectance = 0.7;
   for (int k = 0; k < 2; ++k)
-    finger_first_[k] = s.addBox(gripper_body_, translation(Vec3(0, (k ? 1 : -1) * kFingerOpenY, -0.010)), kFingerSize, finger);
+    finger_first_[k] = s.addBox(gripper_body_, translation(Vec3(0, (k ? 1 : -1) * kFingerOpenY, kFingerCentreZ)), kFingerSize, finger);
   Texture wrist;
   wrist.reflectance = 0.75;
   s.addBox(gripper_body_, translation(kWristCentre_g), kWristSize, wrist);
@@ -239,7 +241,7 @@ void SimCell::updateGripper() {
   gripper_closed_ = closed;
   const Pose T_b_g = arm_.toolPose();
   for (int k = 0; k < 2; ++k) {
-    const Vec3 centre(0, (k ? 1 : -1) * (closed ? kFingerClosedY : kFingerOpenY), -0.010);
+    const Vec3 centre(0, (k ? 1 : -1) * (closed ? kFingerClosedY : kFingerOpenY), kFingerCentreZ);
     for (int f = 0; f < 6; ++f)
       render_scene_.patch(finger_first_[k] + f).T_body_p = translation(centre) * boxFacePose(static_cast<BoxFace>(f), kFingerSize);
   }

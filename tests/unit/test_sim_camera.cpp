@@ -208,6 +208,40 @@ TEST(SimCamera, DroppedFramesAreSequenceGapsAndOcclusionsGreyTheirRectangle) {
   EXPECT_EQ(seq2, expected);
 }
 
+// The pen's tip mark is a band round a square body: each camera sees it on the faces turned
+// towards it, so its blob lies a little off the projection of the point on the axis that the
+// controller's model (cell::tipMarkInGripper) names. How far, with the pen held pointing down.
+TEST(SimCamera, TipMarkBlobAgainstItsAxisPoint) {
+  sim::CellScene s = test::quietScene();
+  SimHarness h;
+  ASSERT_TRUE(h.init(s));
+  ASSERT_TRUE(h.enable());
+  const Pose grasp = cell::holderOnTable(s.pen_xy_m, s.pen_yaw_rad) * cell::graspInHolder();
+  ASSERT_TRUE(h.moveTo(grasp, 2.0, 1.0));
+  h.hal.gripper->setClosed(true);
+  h.tick();
+  ASSERT_EQ(h.world().penState(), sim::PenState::kInGripper);
+  GrayImage img(320, 240);
+  BlobParams bp;
+  bp.window_size = 15;
+  bp.threshold_mode = ThresholdMode::kFixed;
+  bp.fixed_threshold = 80;
+  for (const double yaw : {0.0, 0.5}) {
+    ASSERT_TRUE(h.moveTo(cell::pointingDown(Vec3(1.05, 0.05, 1.26), yaw), 1.5, 1.0));
+    const Vec3 mark_b = h.world().toolPose() * (h.world().truth().T_g_p * Vec3(0, 0, cell::kPenTipMarkHeight_m));
+    for (int c = 0; c < 2; ++c) {
+      h.world().renderNow(c, 1, img.mutableView());
+      const Vec2 uv = s.rig.projectBase(c, mark_b);
+      Blob b;
+      ASSERT_EQ(extractBlob(img.view(), uv, bp, &b), BlobStatus::kOk) << toString(b.status);
+      const double off = (b.centroid_px - uv).norm();
+      std::printf("tip mark, yaw %.1f, camera %d: blob %.2f px (du %+.2f, dv %+.2f) from the axis point's projection\n",
+                  yaw, c + 1, off, (b.centroid_px - uv).x(), (b.centroid_px - uv).y());
+      EXPECT_LT(off, 3.0);
+    }
+  }
+}
+
 // Lockstep: one scene and seed give the same frames and the same JR3 counts, byte for byte;
 // another seed gives other noise.
 TEST(SimCamera, SameSeedSameBytes) {
