@@ -9,6 +9,7 @@
 //   camera_drop      no frame from the camera                      -> camera_watchdog, stop
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 
 #include "firmware/exit_codes.hpp"
@@ -68,6 +69,12 @@ Outcome runWith(const sim::FaultSpec& fault) {
   o.kind = fw->supervisor().cause().kind;
   o.t_s = hal::toSeconds(fw->supervisor().cause().t_ns);
   o.joint_faults = h.hal.joints->faults();
+  std::printf("%-16s from %.3f s: %s at %.3f s, exit %d\n", sim::toString(fault.kind),
+              fault.kind == sim::FaultKind::kCameraDrop || fault.kind == sim::FaultKind::kForceSpike ||
+                      fault.kind == sim::FaultKind::kWrenchNan
+                  ? fault.from_s
+                  : fault.t_s,
+              safety::toString(o.kind), o.t_s, o.code);
   return o;
 }
 
