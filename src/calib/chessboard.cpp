@@ -1,5 +1,6 @@
 #include "calib/chessboard.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -25,6 +26,22 @@ double quadIntensity(const GrayView& img, const Vec2& a, const Vec2& b, const Ve
   return n > 0 ? sum / n : 0.0;
 }
 
+// The half-size of cornerSubPix's search window: 5 (an 11 x 11 window) where the squares are
+// large, less where they are small, so that the window does not reach the neighbouring corners
+// (which pulls the refined corner half a square away): half the shortest side of a square in
+// the image, at least 2 (measured on the sim cell's 20 mm squares at 1.8 m, 7-11 px: with the
+// fixed 11 x 11 window 4% of the corners were off by 1.5-4 px; docs/results/calibration.md).
+int subPixWindow(const std::vector<cv::Point2f>& pts, const ChessboardTarget& target) {
+  double side = 1e9;
+  for (int r = 0; r < target.rows; ++r)
+    for (int c = 0; c < target.cols; ++c) {
+      const cv::Point2f p = pts[static_cast<std::size_t>(r * target.cols + c)];
+      if (c + 1 < target.cols) side = std::min(side, cv::norm(pts[static_cast<std::size_t>(r * target.cols + c + 1)] - p));
+      if (r + 1 < target.rows) side = std::min(side, cv::norm(pts[static_cast<std::size_t>((r + 1) * target.cols + c)] - p));
+    }
+  return std::clamp(static_cast<int>(std::floor(0.5 * side)), 2, 5);
+}
+
 }  // namespace
 
 ViewCorners halfTurn(const ViewCorners& corners, const ChessboardTarget& target) {
@@ -42,9 +59,11 @@ Chessboard detectChessboard(const GrayView& image, const ChessboardTarget& targe
     ok = cv::findChessboardCornersSB(img, pattern, pts, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
   } else {
     ok = cv::findChessboardCorners(img, pattern, pts, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
-    if (ok)
-      cv::cornerSubPix(img, pts, cv::Size(5, 5), cv::Size(-1, -1),
+    if (ok && static_cast<int>(pts.size()) == target.corners()) {
+      const int win = subPixWindow(pts, target);
+      cv::cornerSubPix(img, pts, cv::Size(win, win), cv::Size(-1, -1),
                        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
+    }
   }
   if (!ok || static_cast<int>(pts.size()) != target.corners()) return out;
   ViewCorners c(pts.size());

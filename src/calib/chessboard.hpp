@@ -1,11 +1,13 @@
 // Chessboard corners for vgfc-calibrate, with OpenCV (host only: the firmware never links it).
 //
-// Two detectors: findChessboardCornersSB, or findChessboardCorners + cornerSubPix (5x5 window);
+// Two detectors: findChessboardCornersSB, or findChessboardCorners + cornerSubPix (a window of
+// half-size 5, or half the smallest square's side in the image when that is less);
 // their accuracy on rendered images is measured in tests/unit/test_calib_chessboard.cpp and
 // docs/results/calibration.md: the classic one with cornerSubPix is the more accurate (0.05 vs
 // 0.06 px RMS, 0.14 vs 0.17 px worst on rendered boards), so it is the default.
-// Pixel convention: OpenCV puts the centre of pixel (0, 0) at (0, 0); vgfc's cameras and
-// renderer put it at (0.5, 0.5) (pixel (i, j) covers [i, i+1) x [j, j+1)), so 0.5 is added.
+// Pixel convention: OpenCV, project() (camera/pinhole.hpp), the blob extractor and the sim's
+// renderer all put the centre of pixel (0, 0) at (0, 0), so no offset is added by default
+// (pixel_offset is there for images from a camera with another convention).
 // The order is fixed by the target frame (DESIGN 7.4), whatever the view: corner j = r cols + c
 // with x along the rows of cols corners, the frame right-handed with z into the board (so x to
 // y turns clockwise in the image, v down), and the origin at the inner corner whose (+x, +y)
@@ -24,7 +26,7 @@ enum class CornerDetector { kSectorBased, kClassicSubPix };
 
 struct ChessboardOptions {
   CornerDetector detector = CornerDetector::kClassicSubPix;
-  double pixel_offset = 0.5;  // added to OpenCV's coordinates (see above)
+  double pixel_offset = 0.0;  // added to OpenCV's coordinates (see above)
 };
 
 struct Chessboard {

@@ -1,5 +1,6 @@
 // Test fixture for the calibration tests: a chessboard target rendered by supersampling (4 x 4
-// rays per pixel, pixel (i, j) covering [i, i+1) x [j, j+1)) into an image of a camera, with the
+// rays per pixel, pixel (i, j) the unit square centred on (i, j), as project() and
+// hal/sim/render.hpp have it) into an image of a camera, with the
 // target frame of DESIGN 7.4 (origin at the inner corner whose (+x, +y) square is black) and a
 // white border of one square. A stand-in until hal/sim/render.hpp lands; only the tests use it.
 #pragma once
@@ -35,7 +36,7 @@ inline io::PgmImage renderChessboard(const Camera& cam, const Pose& T_c_t, const
       double sum = 0;
       for (int a = 0; a < kSub; ++a)
         for (int b = 0; b < kSub; ++b) {
-          const Vec3 ray_c = kinv * Vec3(x + (b + 0.5) / kSub, y + (a + 0.5) / kSub, 1.0);
+          const Vec3 ray_c = kinv * Vec3(x - 0.5 + (b + 0.5) / kSub, y - 0.5 + (a + 0.5) / kSub, 1.0);
           const Vec3 d = T_t_c.linear() * ray_c;
           double v = 90.0;  // background
           if (std::abs(d.z()) > 1e-12) {

@@ -8,9 +8,11 @@
 
 #include "calib/chessboard.hpp"
 #include "calib_render.hpp"
+#include "hal/sim/render.hpp"
 #include "math/pose.hpp"
 #include "math/rotation.hpp"
 #include "support/random.hpp"
+#include "vision/image.hpp"
 
 namespace vgfc::calib {
 namespace {
@@ -83,23 +85,41 @@ TEST(CalibChessboard, TheDefaultDetectorIsTheMoreAccurate) {
   }
 }
 
-// The 0.5 px offset between OpenCV's pixel centres and ours: without it every corner is off by
-// (0.5, 0.5).
-TEST(CalibChessboard, PixelConventionOffsetIsHalfAPixel) {
+// hal/sim/render.hpp (the sim cell's cameras) renders a board whose detected corners agree with
+// project() with no pixel offset: the mean error is zero, not the (0.5, 0.5) of a renderer whose
+// pixel (0, 0) covered [0, 1) x [0, 1).
+sim::Scene renderScene(const ChessboardTarget& t, int* body) {
+  sim::Scene scene;
+  *body = scene.addBody();
+  sim::Chessboard cb;
+  cb.cols = t.cols;
+  cb.rows = t.rows;
+  cb.square_m = t.square_m;
+  cb.border_m = t.square_m;
+  scene.addChessboardTarget(*body, Pose::Identity(), cb);
+  return scene;
+}
+
+TEST(CalibChessboard, PixelConventionIsTheRenderersAndProjects) {
   const ChessboardTarget t{9, 6, 0.02};
   test::Rng rng(8);
   const Scene s = randomScene(rng, t, 0.9);
-  const io::PgmImage img = test::renderChessboard(s.cam, s.T_c_t, t, 640, 480);
-  ChessboardOptions raw;
-  raw.pixel_offset = 0.0;
-  const Chessboard cb = detectChessboard(img.view(), t, raw);
+  int body = 0;
+  sim::Scene scene = renderScene(t, &body);
+  scene.setBodyPose(body, s.T_c_t);  // the camera at the base origin
+  sim::Renderer renderer(s.cam, 640, 480);
+  GrayImage img(640, 480);
+  sim::SensorModel sensor;
+  sensor.noise_sigma = 0.0;
+  ASSERT_EQ(renderer.render(scene, Pose::Identity(), sensor, 1, img.mutableView()), sim::RenderStatus::kOk);
+  const Chessboard cb = detectChessboard(img.view(), t);
   ASSERT_TRUE(cb.found);
   Vec2 mean = Vec2::Zero();
   const std::vector<Vec3> m = modelPoints(t);
-  for (std::size_t j = 0; j < m.size(); ++j) mean += project(s.cam, s.T_c_t * m[j]) - cb.corners[j];
+  for (std::size_t j = 0; j < m.size(); ++j) mean += cb.corners[j] - project(s.cam, s.T_c_t * m[j]);
   mean /= static_cast<double>(m.size());
-  EXPECT_NEAR(mean.x(), 0.5, 0.05);
-  EXPECT_NEAR(mean.y(), 0.5, 0.05);
+  EXPECT_NEAR(mean.x(), 0.0, 0.02);
+  EXPECT_NEAR(mean.y(), 0.0, 0.02);
 }
 
 // Turned in the plane by any angle, an odd-parity board (9x6) always comes back in target order;
