@@ -59,6 +59,9 @@ Chessboard detectChessboard(const GrayView& image, const ChessboardTarget& targe
     ok = cv::findChessboardCornersSB(img, pattern, pts, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
   } else {
     ok = cv::findChessboardCorners(img, pattern, pts, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    // Where the classic detector finds nothing (small, dim or steep boards), the sector-based
+    // one often does; its corners are refined the same way.
+    if (!ok) ok = cv::findChessboardCornersSB(img, pattern, pts, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE);
     if (ok && static_cast<int>(pts.size()) == target.corners()) {
       const int win = subPixWindow(pts, target);
       cv::cornerSubPix(img, pts, cv::Size(win, win), cv::Size(-1, -1),

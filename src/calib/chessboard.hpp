@@ -1,7 +1,8 @@
 // Chessboard corners for vgfc-calibrate, with OpenCV (host only: the firmware never links it).
 //
 // Two detectors: findChessboardCornersSB, or findChessboardCorners + cornerSubPix (a window of
-// half-size 5, or half the smallest square's side in the image when that is less);
+// half-size 5, or half the smallest square's side in the image when that is less; where
+// findChessboardCorners finds no board, findChessboardCornersSB's corners refined the same way);
 // their accuracy on rendered images is measured in tests/unit/test_calib_chessboard.cpp and
 // docs/results/calibration.md: the classic one with cornerSubPix is the more accurate (0.05 vs
 // 0.06 px RMS, 0.14 vs 0.17 px worst on rendered boards), so it is the default.
