@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,9 +27,19 @@ std::string readAll(const std::string& path) {
   return s.str();
 }
 
+// Every run directory the tests make, removed when the binary exits.
+struct TempDirs {
+  std::vector<std::string> dirs;
+  ~TempDirs() {
+    for (const std::string& d : dirs) std::system(("rm -rf " + d).c_str());
+  }
+};
+TempDirs g_temp_dirs;
+
 std::string tempDir() {
   char dir[] = "/tmp/vgfc-sim-XXXXXX";
   EXPECT_NE(mkdtemp(dir), nullptr);
+  g_temp_dirs.dirs.emplace_back(dir);
   return dir;
 }
 
