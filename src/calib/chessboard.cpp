@@ -28,9 +28,8 @@ double quadIntensity(const GrayView& img, const Vec2& a, const Vec2& b, const Ve
 
 // The half-size of cornerSubPix's search window: 5 (an 11 x 11 window) where the squares are
 // large, less where they are small, so that the window does not reach the neighbouring corners
-// (which pulls the refined corner half a square away): half the shortest side of a square in
-// the image, at least 2 (measured on the sim cell's 20 mm squares at 1.8 m, 7-11 px: with the
-// fixed 11 x 11 window 4% of the corners were off by 1.5-4 px; docs/results/calibration.md).
+// (which can pull the refined corner towards another corner): half the shortest side of a
+// square in the image, at least 2. The sim cell's 20 mm squares at 1.8 m are 7-11 px.
 int subPixWindow(const std::vector<cv::Point2f>& pts, const ChessboardTarget& target) {
   double side = 1e9;
   for (int r = 0; r < target.rows; ++r)

@@ -5,7 +5,7 @@
 // findChessboardCorners finds no board, findChessboardCornersSB's corners refined the same way);
 // their accuracy on rendered images is measured in tests/unit/test_calib_chessboard.cpp and
 // docs/results/calibration.md: the classic one with cornerSubPix is the more accurate (0.05 vs
-// 0.06 px RMS, 0.14 vs 0.17 px worst on rendered boards), so it is the default.
+// 0.07 px RMS, 0.11 vs 0.19 px worst on rendered boards), so it is the default.
 // Pixel convention: OpenCV, project() (camera/pinhole.hpp), the blob extractor and the sim's
 // renderer all put the centre of pixel (0, 0) at (0, 0), so no offset is added by default
 // (pixel_offset is there for images from a camera with another convention).

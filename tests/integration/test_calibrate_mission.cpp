@@ -219,10 +219,14 @@ TEST_F(CalibrateMission, CalibrationRecoversTheSimulatorsRig) {
     const PoseDistance c1b = poseDistance(c.rig.T_c1_b, readPose(truth["rig"]["T_c1_b"]));
     const PoseDistance c1c2 = poseDistance(c.rig.T_c1_c2, readPose(truth["rig"]["T_c1_c2"]));
     const PoseDistance tg = poseDistance(c.T_t_g.inverse(), readPose(truth["target"]["T_g_t"]));
+    // vgfc-calibrate's count of the images it found the target in.
+    const std::string log = slurp(r.dir + "/calib.err");
+    const std::size_t at = log.find("target found in ");
+    const std::string found = at == std::string::npos ? "?" : log.substr(at + 16, log.find('\n', at) - at - 16);
     std::printf(
-        "%s seed %d: rms %.3f px, %d poses used; focal %.3f%%, principal point %.2f px, T_c1_b %.2f mm %.3f deg, "
+        "%s seed %d: target found in %s; rms %.3f px, %d poses used; focal %.3f%%, principal point %.2f px, T_c1_b %.2f mm %.3f deg, "
         "T_c1_c2 %.2f mm %.3f deg, T_t_g %.2f mm %.3f deg\n",
-        r.name.c_str(), r.seed, c.rms_px, static_cast<int>(c.poses_used.size()), f_err_pct, pp_err_px,
+        r.name.c_str(), r.seed, found.c_str(), c.rms_px, static_cast<int>(c.poses_used.size()), f_err_pct, pp_err_px,
         1e3 * c1b.translation_m, c1b.rotation_rad * 180 / M_PI, 1e3 * c1c2.translation_m,
         c1c2.rotation_rad * 180 / M_PI, 1e3 * tg.translation_m, tg.rotation_rad * 180 / M_PI);
     if (r.name == "perturbed") {  // the truth is away from the model the mission planned with
