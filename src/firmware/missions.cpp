@@ -1,17 +1,19 @@
 // The built-in missions. Each is a static object: nothing is allocated to create one.
 #include "firmware/hold_mission.hpp"
 #include "firmware/mission.hpp"
+#include "mission/draw_mission.hpp"
 
 #include <cstring>
 
 namespace vgfc::firmware {
 namespace {
 HoldMission g_hold;
+mission::DrawMission g_draw;  // 1.3 MB of image buffers and tracks, static
 struct Entry {
   const char* name;
   Mission* mission;
 };
-const Entry kMissions[] = {{"hold", &g_hold}};
+const Entry kMissions[] = {{"draw", &g_draw}, {"hold", &g_hold}};
 }  // namespace
 
 Mission* findMission(const char* name) {
@@ -20,9 +22,8 @@ Mission* findMission(const char* name) {
   return nullptr;
 }
 
-// The thesis missions (calibrate, draw) join this table with the mission module; until then
-// the hold mission is the default.
-const char* defaultMissionName() { return "hold"; }
-const char* missionNames() { return "hold"; }
+// The thesis experiment is the default (DESIGN 7.2).
+const char* defaultMissionName() { return "draw"; }
+const char* missionNames() { return "draw, hold"; }
 
 }  // namespace vgfc::firmware

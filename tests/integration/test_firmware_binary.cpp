@@ -132,7 +132,7 @@ TEST(RealBoard, ExitsThreeNamingTheMissingDevices) {
 TEST(SimBoard, HoldMissionEndToEnd) {
   if (!built(kSim)) return;
   const std::string dir = tempDir();
-  const Result r = run({kSim, "--out", dir, "--param", "MIS_HOLD_S=0.5"});
+  const Result r = run({kSim, "--mission", "hold", "--out", dir, "--param", "MIS_HOLD_S=0.5"});
   ASSERT_TRUE(r.exited) << r.err;
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("phase running"), std::string::npos) << r.err;
@@ -150,7 +150,7 @@ TEST(SimBoard, DeterministicAndTrapFpClean) {
   const char* seeds[] = {"3", "3", "4"};
   for (int i = 0; i < 3; ++i) {
     const std::string dir = tempDir();
-    const Result r = run({kSim, "--out", dir, "--seed", seeds[i], "--trap-fp", "--quiet", "--param", "MIS_HOLD_S=0.5"});
+    const Result r = run({kSim, "--mission", "hold", "--out", dir, "--seed", seeds[i], "--trap-fp", "--quiet", "--param", "MIS_HOLD_S=0.5"});
     ASSERT_EQ(r.code, 0) << r.err;
     csv[i] = readAll(dir + "/telemetry.csv");
   }
@@ -185,7 +185,7 @@ TEST(SimBoard, ConsoleOnStdio) {
       "version\nstatus\njoints\nwrench\nfeatures\nplane\nperf\nperf reset\nparam list\nparam get SAFE_FORCE_MAX\n"
       "param set SAFE_FORCE_MAX 5000\nparam set SAFE_FORCE_MAX 45\nfrobnicate\n" +
       std::string(300, 'z') + "\n\x01\x02\xff\nmission stop\nmission stop\nreset\nhelp\n";
-  const Result r = run({kSim, "--console", "stdio", "--param", "MIS_HOLD_S=30", "--max-time", "20"}, script);
+  const Result r = run({kSim, "--mission", "hold", "--console", "stdio", "--param", "MIS_HOLD_S=30", "--max-time", "20"}, script);
   ASSERT_TRUE(r.exited) << r.err;
   EXPECT_EQ(r.code, 1) << r.err;  // stopped from the console before the mission was done
   EXPECT_NE(r.out.find("vgfc 0.1.0 board sim\nok\n"), std::string::npos) << r.out;
@@ -210,7 +210,7 @@ TEST(SimBoard, ConsoleOnAPty) {
   if (!built(kSim)) return;
   std::string replies;
   bool sent = false;
-  const Result r = run({kSim, "--console", "pty", "--param", "MIS_HOLD_S=30", "--max-time", "3"}, "", 20,
+  const Result r = run({kSim, "--mission", "hold", "--console", "pty", "--param", "MIS_HOLD_S=30", "--max-time", "3"}, "", 20,
                        [&](const std::string& err) {
                          if (sent) return;
                          const std::size_t p = err.find("console on ");
