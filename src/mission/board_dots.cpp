@@ -107,16 +107,24 @@ BoardDotStatus findBoardDots(const StereoRig& rig, const BlobList& list1, const 
       if (!(std::abs(r) <= params.max_epipolar_px)) continue;
       Triangulation t;
       if (triangulate(rig, a.centroid_px, b.centroid_px, &t) != TriangulationStatus::kOk) continue;
-      if (!(t.X_b.z() >= params.min_z_m && t.X_b.z() <= params.max_z_m)) continue;
-      if (excluded(t.X_b, exclusions, n_exclusions)) continue;
       cost[c] = r * r;
       point[c] = t.X_b;
     }
   }
+  // Every blob is paired first by the epipolar residual alone, so that a blob whose partner is
+  // something else (a holder mark, a gripper dot) is taken by it and cannot pair with another
+  // blob on its epipolar line; the board's height band and the exclusions then drop pairs.
   std::array<int, kMaxAssign> row_to_col;
   row_to_col.fill(-1);
   const double gate = params.max_epipolar_px * params.max_epipolar_px;
   if (n1 > 0 && n2 > 0) minCostAssignment(cost.data(), n1, n2, gate, row_to_col.data());
+  for (int i = 0; i < n1; ++i) {
+    const int j = row_to_col[static_cast<std::size_t>(i)];
+    if (j < 0) continue;
+    const Vec3& x = point[static_cast<std::size_t>(i * n2 + j)];
+    if (!(x.z() >= params.min_z_m && x.z() <= params.max_z_m) || excluded(x, exclusions, n_exclusions))
+      row_to_col[static_cast<std::size_t>(i)] = -1;
+  }
 
   // The chosen pairs, in camera 1's scan order.
   std::array<Vec3, kMaxAssign> x{};

@@ -1,10 +1,11 @@
 // The board's dots in both cameras (the acquire phase): the user's black dots are the dark
-// blobs that pair up across the cameras into points on one plane at table height. Per pair of
-// candidates (one per camera): the epipolar residual of the calibrated rig within a gate, the
-// triangulated point (camera/triangulation) in front of both cameras, within a height band
-// above the table and outside the exclusion discs (the pen holder, whose marks and pen ring
-// are dark blobs too), and blobs of alike areas; then the one-to-one choice of minimum total
-// squared residual (vision/acquire minCostAssignment), then the plane test: with more than
+// blobs that pair up across the cameras into points on one plane at table height. Pairs of
+// candidates (one per camera) are allowed by the epipolar residual of the calibrated rig within
+// a gate, a triangulated point (camera/triangulation) in front of both cameras and blobs of
+// alike areas; the one-to-one choice of minimum total squared residual (vision/acquire
+// minCostAssignment) pairs every blob, whatever it belongs to; then pairs outside a height band
+// above the table or inside the exclusion discs (the pen holder, whose marks and pen ring are
+// dark blobs too) are dropped, then the plane test: with more than
 // three dots, a dot further than plane_tolerance_m from the least-squares plane of the others
 // is dropped (of several, the one whose removal leaves the least tilted plane: a wrong pair
 // along an epipolar line triangulates centimetres off the board), and a plane steeper than

@@ -980,7 +980,7 @@ void DrawMission::step(const TickInputs& in, MissionOutput* out) {
     case MachineState::kDone: out->state = MissionState::kDone; break;
     case MachineState::kFailed:
       out->state = MissionState::kFailed;
-      std::snprintf(out->failure, sizeof out->failure, "%s", machine_.failure());
+      std::snprintf(out->failure, sizeof out->failure, "%.95s", machine_.failure());
       break;
     default: out->state = MissionState::kRunning; break;
   }

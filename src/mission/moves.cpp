@@ -29,7 +29,10 @@ void JointMove::plan(const Joints& q_from, const Joints& q_to, const JointLimits
   duration_s_ = duration;
 }
 
-Joints JointMove::at(double t_s) const { return q_from_ + cosineProfile(t_s, duration_s_) * (q_to_ - q_from_); }
+Joints JointMove::at(double t_s) const {
+  if (t_s >= duration_s_) return q_to_;
+  return q_from_ + cosineProfile(t_s, duration_s_) * (q_to_ - q_from_);
+}
 
 double JointMove::peakSpeedRatio(const JointLimits& limits) const {
   if (!(duration_s_ > 0.0)) return 0.0;
@@ -49,6 +52,10 @@ void CartesianMove::plan(const Pose& from, const Vec3& to_b, double max_speed_m_
 
 Pose CartesianMove::at(double t_s) const {
   Pose p = from_;
+  if (t_s >= duration_s_) {
+    p.translation() = to_b_;
+    return p;
+  }
   p.translation() = from_.translation() + cosineProfile(t_s, duration_s_) * (to_b_ - from_.translation());
   return p;
 }

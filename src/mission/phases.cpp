@@ -121,7 +121,7 @@ void PhaseMachine::resume(double t_s) {
 }
 
 void PhaseMachine::takeSafeExit(double t_s, const char* why) {
-  failed_in_ = phase_;
+  if (!aborting_) failed_in_ = phase_;
   if (!aborting_ && safeExitOf(phase_) == SafeExit::kRetractThenFail) {
     std::snprintf(pending_failure_, sizeof pending_failure_, "%s: %s (the pen was retracted)", toString(phase_),
                   why != nullptr && why[0] ? why : "failed");
@@ -133,7 +133,7 @@ void PhaseMachine::takeSafeExit(double t_s, const char* why) {
   leave(t_s);
   if (aborting_) {
     // The safe exit itself failed: give up with both reasons.
-    std::snprintf(failure_, sizeof failure_, "%.60s; then %s: %.24s", pending_failure_, toString(phase_),
+    std::snprintf(failure_, sizeof failure_, "%s; then %s: %s", pending_failure_, toString(phase_),
                   why != nullptr ? why : "failed");
   } else {
     setFailure(toString(phase_), why);
@@ -149,7 +149,7 @@ void PhaseMachine::abort(double t_s, const char* why) {
 
 void PhaseMachine::fail(double t_s, const char* why) {
   if (state_ != MachineState::kRunning) return;
-  failed_in_ = phase_;
+  if (!aborting_) failed_in_ = phase_;
   leave(t_s);
   setFailure(toString(phase_), why);
   state_ = MachineState::kFailed;

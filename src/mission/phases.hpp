@@ -100,8 +100,8 @@ class PhaseMachine {
   bool holding_ = false;
   double hold_start_s_ = 0.0;
   bool aborting_ = false;
-  char pending_failure_[96] = {};
-  char failure_[96] = {};
+  char pending_failure_[120] = {};
+  char failure_[160] = {};
   std::array<PhaseRecord, kDrawPhaseCount> records_{};
   std::uint32_t changes_ = 0;
 };

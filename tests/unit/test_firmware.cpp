@@ -540,11 +540,11 @@ int runWith(std::vector<const char*> args) {
 
 TEST(RunFirmware, ExitCodes) {
   g_missing = false;
-  EXPECT_EQ(runWith({"--param", "MIS_HOLD_S=0.2"}), kExitDone);
-  EXPECT_EQ(runWith({"--param", "MIS_HOLD_S=10", "--max-time", "0.5"}), kExitFailed);
+  EXPECT_EQ(runWith({"--mission", "hold", "--param", "MIS_HOLD_S=0.2"}), kExitDone);
+  EXPECT_EQ(runWith({"--mission", "hold", "--param", "MIS_HOLD_S=10", "--max-time", "0.5"}), kExitFailed);
   EXPECT_EQ(runWith({"--param", "SAFE_FORCE_MAX=5000"}), kExitBadInput);
   EXPECT_EQ(runWith({"--param", "NO_SUCH=1"}), kExitBadInput);
-  EXPECT_EQ(runWith({"--param", "LOOP_RATE_HZ=15", "--param", "MIS_HOLD_S=0.2"}), kExitDone);  // boot-only: allowed here
+  EXPECT_EQ(runWith({"--mission", "hold", "--param", "LOOP_RATE_HZ=15", "--param", "MIS_HOLD_S=0.2"}), kExitDone);  // boot-only: allowed here
   EXPECT_EQ(runWith({"--mission", "juggle"}), kExitBadInput);
   EXPECT_EQ(runWith({"--bogus"}), kExitBadInput);
   EXPECT_EQ(runWith({"--board", "/nonexistent/board.json"}), kExitBadInput);

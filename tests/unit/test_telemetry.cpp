@@ -84,7 +84,7 @@ TEST(CsvWriter, HeaderAndRowsWithExactNumbers) {
   const std::vector<std::string> cols = split(std::string(header, hl));
   EXPECT_EQ(cols.front(), "t_s");
   EXPECT_EQ(cols[9], "q1_rad");
-  EXPECT_EQ(cols.back(), "m7");
+  EXPECT_EQ(cols.back(), "m" + std::to_string(kMissionChannels - 1));
   EXPECT_NE(std::string(header, hl).find(",err_px,m1,force_ref_n,"), std::string::npos);
 
   const Record r = sample(123);
