@@ -12,6 +12,7 @@
 #include "force/gain_design.hpp"
 #include "io/calib_file.hpp"
 #include "io/error.hpp"
+#include "mission/holder_fit.hpp"
 #include "math/pose.hpp"
 #include "vision/grasp_reference.hpp"
 #include "vision/rigid.hpp"
@@ -34,6 +35,12 @@ DrawConfig defaultDrawConfig() {
   DrawConfig c;
   c.tip_mark_g = cell::tipMarkInGripper();
   c.tip_g = cell::penInGripper().translation();
+  c.pen_in_gripper = cell::penInGripper();
+  // Black marks and dots (grey 30-40) on light surfaces (150-200), the table and the ink
+  // mid-grey (about 100): a fixed threshold below the ink, as section 2.3's I_t. A frame-wide
+  // Otsu threshold would split the table from the board instead.
+  c.acquire.threshold_mode = ThresholdMode::kFixed;
+  c.acquire.fixed_threshold = kScanThreshold;
   // The thesis' dots are 2 mm in radius, about 0.85 px at 2 m: a blob may be a single pixel.
   c.acquire.min_area_px = 1;
   c.acquire.min_fill = 0.4;
@@ -143,13 +150,34 @@ bool DrawMission::initWith(const firmware::MissionContext& context, const Stereo
     *error = std::string("draw mission: force settings: ") + bad_key;
     return false;
   }
+  // The tracker's windows: Otsu's threshold per window (the gripper's 2 mm dots, about 0.85 px
+  // in radius, are as light as 75-95 grey on a 150 face when they fall across pixels), 9 x 9
+  // (the thesis' 15 x 15 reaches the edges of the gripper's face, whose table-to-face step
+  // then takes the threshold), single-pixel blobs allowed, and areas that vary by the pixel
+  // phase (1 to 3 px) not taken for a wrong blob.
   TrackerConfig tc;
   tc.blob.min_area_px = 1;
-  if (const char* bad = checkConfig(tc); bad[0] != '\0') {
-    *error = std::string("draw mission: tracker: ") + bad;
-    return false;
+  tc.blob.window_size = 9;
+  tc.max_area_ratio = 4.0;
+  // The tip mark is the band round the pen: 8 mm tall and 16 mm wide, a 7 x 2 px bar or an L
+  // of two faces, in a window that holds it whole. It crosses the table, the board's edge and
+  // the ink, so a window's own threshold would split those: a fixed one below the ink, and the
+  // weights I_t - I of section 2.3 (a black band of many pixels needs no rim pixels).
+  TrackerConfig tip = tc;
+  tip.blob.window_size = 15;
+  tip.blob.threshold_mode = ThresholdMode::kFixed;
+  tip.blob.fixed_threshold = kBandThreshold;
+  tip.blob.weight = CentroidWeight::kThreshold;
+  tip.blob.max_elongation = 5.0;
+  tip.max_area_ratio = 3.0;
+  for (const TrackerConfig* c : {&tc, &tip}) {
+    if (const char* bad = checkConfig(*c); bad[0] != '\0') {
+      *error = std::string("draw mission: tracker: ") + bad;
+      return false;
+    }
   }
-  tracker_.configure(tc);
+  dots_tracker_.configure(tc);
+  tip_tracker_.configure(tip);
   machine_.configure(cfg_.limits);
   return true;
 }
@@ -173,7 +201,10 @@ void DrawMission::start(const TickInputs& in) {
   limits.hold_timeout_s = params_->get(param_base_ + kHoldTimeout);
   machine_.configure(limits);
   for (int k = 0; k < kCameras; ++k)
-    for (int i = 0; i < kMaxFeaturesPerCamera; ++i) tracker_.stop(k, i);
+    for (int i = 0; i < kMaxFeaturesPerCamera; ++i) {
+      dots_tracker_.stop(k, i);
+      tip_tracker_.stop(k, i);
+    }
   image_t_s_ = {-1.0, -1.0};
   image_new_ = {false, false};
   gripper_closed_ = false;
@@ -235,7 +266,8 @@ void DrawMission::takeFrames(const TickInputs& in) {
       std::memcpy(&img.at(0, y), f->image.row(y), static_cast<std::size_t>(f->image.width));
     image_t_s_[i] = t_frame;
     image_new_[i] = true;
-    tracker_.processFrame(k, img.view(), t_frame);
+    dots_tracker_.processFrame(k, img.view(), t_frame);
+    tip_tracker_.processFrame(k, img.view(), t_frame);
   }
 }
 
@@ -310,9 +342,9 @@ bool DrawMission::acquireScene() {
 
 void DrawMission::accumulateScene(int cam) {
   const auto k = static_cast<std::size_t>(cam);
-  BlobParams bp;
-  bp.window_size = 9;
-  bp.min_area_px = 1;
+  BlobParams bp = dots_tracker_.config().blob;
+  bp.threshold_mode = ThresholdMode::kFixed;  // the marks sit 1-2 px from their face's edges
+  bp.fixed_threshold = kDarkThreshold;
   for (int j = 0; j < scene_points_; ++j) {
     const auto s = static_cast<std::size_t>(j);
     Blob b;
@@ -350,8 +382,29 @@ bool DrawMission::finishScene(std::string* why) {
     }
     x[s] = t.X_b;
   }
-  if (!fitRigidTransform(model.data(), x.data(), kHolderMarks, &holder_b_)) return false;
+  Pose rigid;
+  if (!fitRigidTransform(model.data(), x.data(), kHolderMarks, &rigid)) return false;
+  std::array<Vec2, kHolderMarks> m1{}, m2{};
+  for (int i = 0; i < kHolderMarks; ++i) {
+    m1[static_cast<std::size_t>(i)] = scene_uv_[0][static_cast<std::size_t>(i)];
+    m2[static_cast<std::size_t>(i)] = scene_uv_[1][static_cast<std::size_t>(i)];
+  }
+  const HolderFit fit = fitUprightHolder(rig_, holder_marks_, m1, m2, rigid);
+  if (!fit.ok || fit.rms_px > cfg_.holder_fit_max_px) {
+    std::snprintf(stop_note_, sizeof stop_note_, "the holder's marks do not fit an upright holder (%.2f px)", fit.rms_px);
+    return false;
+  }
+  holder_b_ = fit.T_b_o;
+  holder_fit_rms_px_ = fit.rms_px;
   pen_xy_ = (holder_b_ * Vec3(0.0, 0.0, 0.5 * cell::kHolderSize_m)).head<2>();
+  // The marks' images as the upright holder puts them: the homography's input.
+  for (int k = 0; k < kCameras; ++k)
+    for (int i = 0; i < kHolderMarks; ++i) {
+      const auto s = static_cast<std::size_t>(i);
+      marks_measured_[static_cast<std::size_t>(k)][s] = scene_uv_[static_cast<std::size_t>(k)][s];
+      scene_uv_[static_cast<std::size_t>(k)][s] =
+          rig_.projectBase(k, holder_b_ * Vec3(holder_marks_[s].x(), holder_marks_[s].y(), 0.0));
+    }
   // The board's dots from their averaged images.
   for (int d = 0; d < dots_.count; ++d) {
     const auto s = static_cast<std::size_t>(kHolderMarks + d);
@@ -398,77 +451,131 @@ bool DrawMission::finishScene(std::string* why) {
   return true;
 }
 
-bool DrawMission::acquireByPrediction(int first, const Vec3* points_g, int n, double t_s) {
-  (void)t_s;
-  std::array<int, kMaxAssign> index{};
-  std::array<Vec2, kGripperFeatures> predicted{};
+FeatureTracker& DrawMission::trackerOf(Object o) { return o == Object::kGripperDots ? dots_tracker_ : tip_tracker_; }
+const FeatureTracker& DrawMission::trackerOf(Object o) const {
+  return o == Object::kGripperDots ? dots_tracker_ : tip_tracker_;
+}
+int DrawMission::countOf(Object o) const { return o == Object::kGripperDots ? kGripperFeatures : 1; }
+int DrawMission::biasSlot(Object o, int i) const { return o == Object::kGripperDots ? i : kTipFeature; }
+Vec3 DrawMission::modelPoint(Object o, int i) const {
+  return o == Object::kGripperDots ? gripper_dots_g_[static_cast<std::size_t>(i)] : cfg_.tip_mark_g;
+}
+
+Vec2 DrawMission::bandImage(int k, const Pose& t_b_g) const {
+  // The band round the square pen at the tip mark: the camera sees one or two of its four
+  // faces. Its blob's centroid is the mean of the faces' images weighted by their image areas,
+  // which go as n . d / |d|^3 (d from the face to the camera), each face's image about the
+  // image of its centre.
+  const Pose t_b_p = t_b_g * cfg_.pen_in_gripper;
+  const Vec3 camera = rig_.T_c_b(k).inverse().translation();
+  const double hw = 0.5 * cell::kPenWidth_m;
+  Vec2 sum = Vec2::Zero();
+  double weight = 0.0;
+  for (int f = 0; f < 4; ++f) {
+    const double a = 0.5 * M_PI * f;
+    const Vec3 n_p(std::cos(a), std::sin(a), 0.0);
+    const Vec3 x_b = t_b_p * (hw * n_p + Vec3(0.0, 0.0, cell::kPenTipMarkHeight_m));
+    const Vec3 d = camera - x_b;
+    const double c = (t_b_p.rotation() * n_p).dot(d);
+    if (c <= 0.0) continue;
+    const double w = c / (d.squaredNorm() * d.norm());
+    sum += w * rig_.projectBase(k, x_b);
+    weight += w;
+  }
+  return weight > 0.0 ? Vec2(sum / weight) : rig_.projectBase(k, t_b_g * cfg_.tip_mark_g);
+}
+
+Vec2 DrawMission::modelImage(Object o, int i, int k, const Pose& t_b_g) const {
+  return o == Object::kGripperDots ? rig_.projectBase(k, t_b_g * gripper_dots_g_[static_cast<std::size_t>(i)])
+                                   : bandImage(k, t_b_g);
+}
+
+bool DrawMission::acquireByPrediction(Object o) {
+  // Each point where the kinematics and the calibration put it: the dark blob nearest that
+  // prediction in a window around it (a wider one first, then the tracker's own if the wide
+  // one's threshold was taken by an edge), within the gate; no two points on one blob.
+  const int n = countOf(o);
+  FeatureTracker& tr = trackerOf(o);
+  std::array<std::array<Vec2, kGripperFeatures>, 2> found{}, predicted{};
   for (int k = 0; k < kCameras; ++k) {
     const auto c = static_cast<std::size_t>(k);
-    if (!findBlobs(k, &blobs_[c])) return false;
-    for (int i = 0; i < n; ++i) predicted[static_cast<std::size_t>(i)] = rig_.projectBase(k, t_meas_ * points_g[i]);
-    if (labelByPrediction(blobs_[c], predicted.data(), n, cfg_.label_gate_px, index.data()) != n) {
-      std::snprintf(stop_note_, sizeof stop_note_, "%s not found where the kinematics put %s in camera %d",
-                    n > 1 ? "the gripper's dots" : "the tip mark", n > 1 ? "them" : "it", k + 1);
-      return false;
-    }
     for (int i = 0; i < n; ++i) {
-      const Vec2 uv = blobs_[c].blob[static_cast<std::size_t>(index[static_cast<std::size_t>(i)])].centroid_px;
-      tracker_.start(k, first + i, uv, image_t_s_[c]);
-      fk_bias_[c][static_cast<std::size_t>(first + i)] = uv - predicted[static_cast<std::size_t>(i)];
+      const auto s = static_cast<std::size_t>(i);
+      predicted[c][s] = modelImage(o, i, k, t_meas_);
+      BlobParams bp = tr.config().blob;
+      bp.window_size = bp.window_size + 4;
+      Blob b;
+      if (extractBlob(image_[c].view(), predicted[c][s], bp, &b) != BlobStatus::kOk) {
+        bp.window_size = tr.config().blob.window_size;
+        extractBlob(image_[c].view(), predicted[c][s], bp, &b);
+      }
+      bool ok = b.status == BlobStatus::kOk && (b.centroid_px - predicted[c][s]).norm() <= cfg_.label_gate_px;
+      for (int j = 0; j < i && ok; ++j) ok = (found[c][static_cast<std::size_t>(j)] - b.centroid_px).norm() > 2.0;
+      if (!ok) {
+        std::snprintf(stop_note_, sizeof stop_note_, "%s %d not found where the kinematics put it in camera %d (%s)",
+                      o == Object::kGripperDots ? "gripper dot" : "tip mark", i, k + 1, toString(b.status));
+        return false;
+      }
+      found[c][s] = b.centroid_px;
     }
   }
+  for (int k = 0; k < kCameras; ++k)
+    for (int i = 0; i < n; ++i) {
+      const auto c = static_cast<std::size_t>(k), s = static_cast<std::size_t>(i);
+      tr.start(k, i, found[c][s], image_t_s_[c]);
+      fk_bias_[c][static_cast<std::size_t>(biasSlot(o, i))] = found[c][s] - predicted[c][s];
+    }
   return true;
 }
 
-bool DrawMission::tracksOk(int first, int n) const {
+bool DrawMission::tracksOk(Object o) const {
+  const FeatureTracker& tr = trackerOf(o);
   for (int k = 0; k < kCameras; ++k)
-    for (int i = first; i < first + n; ++i) {
-      const TrackStatus s = tracker_.status(k, i);
+    for (int i = 0; i < countOf(o); ++i) {
+      const TrackStatus s = tr.status(k, i);
       if (s != TrackStatus::kTracking && s != TrackStatus::kHeld) return false;
     }
   return true;
 }
 
-bool DrawMission::reacquire(int first, const Vec3* points_g, int n, double t_s) {
-  BlobParams bp;
-  bp.window_size = 15;
-  bp.min_area_px = 1;
+bool DrawMission::reacquire(Object o) {
+  FeatureTracker& tr = trackerOf(o);
+  const BlobParams bp = tr.config().blob;
   for (int k = 0; k < kCameras; ++k) {
     const auto c = static_cast<std::size_t>(k);
     if (!image_new_[c]) continue;
-    for (int i = 0; i < n; ++i) {
-      const int f = first + i;
-      if (tracker_.status(k, f) == TrackStatus::kTracking || tracker_.status(k, f) == TrackStatus::kHeld) continue;
+    for (int i = 0; i < countOf(o); ++i) {
+      if (tr.status(k, i) == TrackStatus::kTracking || tr.status(k, i) == TrackStatus::kHeld) continue;
       // Where the kinematics and the calibration put it, with the offset seen when it was
       // first found: a blob further away is something else (a board dot beside the tip).
-      const Vec2 expected = rig_.projectBase(k, t_meas_ * points_g[i]) + fk_bias_[c][static_cast<std::size_t>(f)];
+      const Vec2 expected = modelImage(o, i, k, t_meas_) + fk_bias_[c][static_cast<std::size_t>(biasSlot(o, i))];
       Blob b;
       if (extractBlob(image_[c].view(), expected, bp, &b) != BlobStatus::kOk) continue;
       if ((b.centroid_px - expected).norm() > cfg_.reacquire_gate_px) continue;
-      tracker_.start(k, f, b.centroid_px, image_t_s_[c]);
+      tr.start(k, i, b.centroid_px, image_t_s_[c]);
     }
   }
-  (void)t_s;
-  return tracksOk(first, n);
+  return tracksOk(o);
 }
 
-void DrawMission::predict(int first, int n, double t_s, StereoFeatures* y) const {
-  y->count = n;
+void DrawMission::predict(Object o, double t_s, StereoFeatures* y) const {
+  const FeatureTracker& tr = trackerOf(o);
+  y->count = countOf(o);
   for (int k = 0; k < kCameras; ++k)
-    for (int i = 0; i < n; ++i)
-      y->uv[k][static_cast<std::size_t>(i)] = tracker_.predict(k, first + i, t_s).position_px;
+    for (int i = 0; i < y->count; ++i) y->uv[k][static_cast<std::size_t>(i)] = tr.predict(k, i, t_s).position_px;
 }
 
-void DrawMission::feedTracker(int first, const Vec3* points_g, int n, const Vec6& screw, double t_s) {
+void DrawMission::feedTracker(Object o, const Vec6& screw, double t_s) {
+  FeatureTracker& tr = trackerOf(o);
   const Vec3 v = screw.head<3>(), w = screw.tail<3>();
   const Vec3 p = t_meas_.translation();
-  for (int i = 0; i < n; ++i) {
-    const Vec3 x_b = t_meas_ * points_g[i];
+  for (int i = 0; i < countOf(o); ++i) {
+    const Vec3 x_b = t_meas_ * modelPoint(o, i);
     const Vec3 x_dot = v + w.cross(x_b - p);  // THE SCREW (math/pose.hpp)
     for (int k = 0; k < kCameras; ++k) {
       const Pose t_c_b = rig_.T_c_b(k);
       const Vec2 uv_dot = projectionJacobian(rig_.cam[k], t_c_b * x_b) * (t_c_b.rotation() * x_dot);
-      tracker_.setInput(k, first + i, uv_dot, t_s);
+      tr.setInput(k, i, uv_dot, t_s);
     }
   }
 }
@@ -503,9 +610,11 @@ Vec3 DrawMission::markTarget(const Vec3& dot_b, double height_above_m) const {
 }
 
 void DrawMission::tipReference(const Vec3& target_mark_b, StereoFeatures* y_r) const {
+  // The band's image with the gripper translated so that its mark is at the target.
+  Pose target = t_meas_;
+  target.translation() += target_mark_b - t_meas_ * cfg_.tip_mark_g;
   y_r->count = 1;
-  for (int k = 0; k < kCameras; ++k)
-    y_r->uv[k][0] = rig_.projectBase(k, target_mark_b);
+  for (int k = 0; k < kCameras; ++k) y_r->uv[k][0] = bandImage(k, target);
 }
 
 void DrawMission::startJointMove(const Joints& goal, double t_s) {
@@ -558,7 +667,7 @@ void DrawMission::beginPhase(DrawPhase p, double t_s) {
       return;
     case DrawPhase::kLift:
       for (int k = 0; k < kCameras; ++k)
-        for (int i = 0; i < kGripperFeatures; ++i) tracker_.stop(k, i);
+        for (int i = 0; i < kGripperFeatures; ++i) dots_tracker_.stop(k, i);
       cart_move_.plan(robot_->forward(q_cmd_), robot_->forward(q_cmd_).translation() + Vec3(0, 0, cfg_.lift_height_m),
                       cfg_.cartesian_speed_m_s);
       enterStage(Stage::kLift, t_s);
@@ -665,7 +774,7 @@ void DrawMission::stepAcquire(const TickInputs& in) {
       return;
     case Stage::kGripperDots:
       if ((image_new_[0] || image_new_[1]) && image_t_s_[0] >= scene_after_s_ && image_t_s_[1] >= scene_after_s_ &&
-          acquireByPrediction(0, gripper_dots_g_.data(), kGripperFeatures, t))
+          acquireByPrediction(Object::kGripperDots))
         next(t);
       return;
     default:
@@ -674,7 +783,7 @@ void DrawMission::stepAcquire(const TickInputs& in) {
 }
 
 void DrawMission::servoGripper(const StereoFeatures& y_r, double t_s) {
-  predict(0, kGripperFeatures, t_s, &y_now_);
+  predict(Object::kGripperDots, t_s, &y_now_);
   y_ref_ = y_r;
   servo_points_ = kGripperFeatures;
   ServoLawConfig sc;
@@ -692,7 +801,7 @@ void DrawMission::servoGripper(const StereoFeatures& y_r, double t_s) {
   Vec6 used;
   if (!followScrew(so.screw, &used)) return;
   screw_ = used;
-  feedTracker(0, gripper_dots_g_.data(), kGripperFeatures, used, t_s);
+  feedTracker(Object::kGripperDots, used, t_s);
   // Converged when the law asks for less than a millimetre's motion (|J^+ e| = |r_dot| / K_v):
   // the 4-DOF gripper cannot match an inexact y_r exactly, so the residual error stays.
   const double k = sc.gain_per_s;
@@ -715,15 +824,15 @@ void DrawMission::stepGrasp(const TickInputs& in) {
     if (stageTime(t) >= cfg_.close_wait_s) next(t);
     return;
   }
-  if (!tracksOk(0, kGripperFeatures)) {
+  if (!tracksOk(Object::kGripperDots)) {
     machine_.hold(t, "a gripper dot");
     screw_.setZero();
-    feedTracker(0, gripper_dots_g_.data(), kGripperFeatures, screw_, t);
-    if (reacquire(0, gripper_dots_g_.data(), kGripperFeatures, t)) {
+    feedTracker(Object::kGripperDots, screw_, t);
+    if (reacquire(Object::kGripperDots)) {
       ++gripper_reacquired_;
       machine_.resume(t);
     }
-    predict(0, kGripperFeatures, t, &y_now_);
+    predict(Object::kGripperDots, t, &y_now_);
     return;
   }
   servoGripper(stage_ == Stage::kPreGrasp ? y_r_pregrasp_ : y_r_grasp_, t);
@@ -750,7 +859,7 @@ void DrawMission::stepTransfer(const TickInputs& in) {
       return;
     case Stage::kTipMark:
       if ((image_new_[0] || image_new_[1]) && image_t_s_[0] >= scene_after_s_ && image_t_s_[1] >= scene_after_s_ &&
-          acquireByPrediction(kTipFeature, &cfg_.tip_mark_g, 1, t)) {
+          acquireByPrediction(Object::kTipMark)) {
         StereoFeatures y_r;
         tipReference(markTarget(dots_.X_b[static_cast<std::size_t>(path_.order[0])], cfg_.hover_height_m), &y_r);
         recordReference("transfer", y_r, t);
@@ -758,11 +867,11 @@ void DrawMission::stepTransfer(const TickInputs& in) {
       }
       return;
     case Stage::kTransferServo: {
-      if (!tracksOk(kTipFeature, 1)) {
+      if (!tracksOk(Object::kTipMark)) {
         machine_.hold(t, "the tip mark");
         screw_.setZero();
-        feedTracker(kTipFeature, &cfg_.tip_mark_g, 1, screw_, t);
-        if (reacquire(kTipFeature, &cfg_.tip_mark_g, 1, t)) {
+        feedTracker(Object::kTipMark, screw_, t);
+        if (reacquire(Object::kTipMark)) {
           ++tip_reacquired_;
           machine_.resume(t);
         }
@@ -770,7 +879,7 @@ void DrawMission::stepTransfer(const TickInputs& in) {
       }
       StereoFeatures y_r;
       tipReference(markTarget(dots_.X_b[static_cast<std::size_t>(path_.order[0])], cfg_.hover_height_m), &y_r);
-      predict(kTipFeature, 1, t, &y_now_);
+      predict(Object::kTipMark, t, &y_now_);
       y_ref_ = y_r;
       servo_points_ = 1;
       GripperPoints tip;
@@ -790,7 +899,7 @@ void DrawMission::stepTransfer(const TickInputs& in) {
       Vec6 used;
       if (!followScrew(so.screw, &used)) return;
       screw_ = used;
-      feedTracker(kTipFeature, &cfg_.tip_mark_g, 1, used, t);
+      feedTracker(Object::kTipMark, used, t);
       if (converged(so.screw.head<3>().norm() / sc.gain_per_s < cfg_.converge_m, t)) next(t);
       return;
     }
@@ -808,14 +917,14 @@ bool DrawMission::forceStep(const TickInputs& in, const Vec3& target_dot, bool* 
   fi.wrench.force_b = t_meas_.rotation() * wrench_.force_n;  // sensor axes = gripper axes
   fi.wrench.saturated = wrench_.saturated_mask != 0;
   fi.tool_b = tip;
-  const bool vision = tracksOk(kTipFeature, 1) && !machine_.holding();
+  const bool vision = tracksOk(Object::kTipMark) && !machine_.holding();
   if (vision) {
     // The reference: the tip mark where it will be when the tip is over the dot at the same
     // height above the board as now. So the reference never asks for a motion off the plane
     // (which the cameras, looking down at 50 deg, would mistake for a motion along it).
     const double height = tip.z() - plane.height(tip);
     tipReference(markTarget(target_dot, height), &y_ref_);
-    predict(kTipFeature, 1, in.t_s, &y_now_);
+    predict(Object::kTipMark, in.t_s, &y_now_);
     servo_points_ = 1;
     image_err_px_ = meanAbsError(y_ref_, y_now_, 1);
     GripperPoints mark;
@@ -850,16 +959,16 @@ bool DrawMission::forceStep(const TickInputs& in, const Vec3& target_dot, bool* 
   Vec6 used;
   if (!followScrew(screw, &used)) return false;
   screw_ = used;
-  if (tracksOk(kTipFeature, 1)) feedTracker(kTipFeature, &cfg_.tip_mark_g, 1, used, in.t_s);
+  if (tracksOk(Object::kTipMark)) feedTracker(Object::kTipMark, used, in.t_s);
   samplePlane(in.t_s);
   return true;
 }
 
 void DrawMission::stepApproach(const TickInputs& in) {
   const double t = in.t_s;
-  if (!tracksOk(kTipFeature, 1)) {
+  if (!tracksOk(Object::kTipMark)) {
     machine_.hold(t, "the tip mark");
-    if (reacquire(kTipFeature, &cfg_.tip_mark_g, 1, t)) {
+    if (reacquire(Object::kTipMark)) {
       ++tip_reacquired_;
       machine_.resume(t);
     }
@@ -876,9 +985,9 @@ void DrawMission::stepDraw(const TickInputs& in) {
     next(t);
     return;
   }
-  if (!tracksOk(kTipFeature, 1)) {
+  if (!tracksOk(Object::kTipMark)) {
     machine_.hold(t, "the tip mark");
-    if (reacquire(kTipFeature, &cfg_.tip_mark_g, 1, t)) {
+    if (reacquire(Object::kTipMark)) {
       ++tip_reacquired_;
       machine_.resume(t);
     }

@@ -55,6 +55,12 @@ namespace vgfc::mission {
 constexpr int kGripperFeatures = 4;  // tracker features 0..3 of each camera: the gripper's dots
 constexpr int kTipFeature = 4;       // tracker feature 4: the pen's tip mark
 constexpr int kHolderMarks = 4;
+// Grey levels: dark means below. The whole-frame search for the holder's marks and the board's
+// dots (before any ink) must stay clear of the background beyond the table (about 92) and its
+// noise; a window around a known mark or dot only of the table (108) and the ink (about 100).
+constexpr int kScanThreshold = 75;
+constexpr int kDarkThreshold = 90;
+constexpr int kBandThreshold = 80;  // the pen's black band (20-30) over the table, board or ink
 
 // The mission's fixed settings (the run-time ones are parameters: kDrawParams).
 struct DrawConfig {
@@ -65,15 +71,16 @@ struct DrawConfig {
   double settle_s = 0.6;               // after a move, before images count
   int scene_frames = 10;               // frames per camera averaged for the marks and dots
   double scene_gate_px = 1.5;          // a mark or dot from one frame to the next
-  double label_gate_px = 10.0;         // predicted gripper dots / tip mark to blobs
+  double holder_fit_max_px = 1.5;      // the marks' RMS reprojection error about an upright holder
+  double label_gate_px = 6.0;          // predicted gripper dots / tip mark to blobs
   int min_board_dots = 2;
   ExclusionDisc holder_exclusion{Vec2::Zero(), 0.07};  // around the pen's axis
   BoardDotParams board;
   AcquireParams acquire;
   // The servo start: above the holder, offset so that the grasp servo has a way to go.
-  Vec3 ready_offset_b = Vec3(-0.05, 0.04, 0.04);
+  Vec3 ready_offset_b = Vec3(0.04, 0.05, 0.0);
   double ready_yaw_offset_rad = 0.25;
-  double view_margin_px = 12.0;        // every gripper dot this far inside both images
+  double view_margin_px = 20.0;        // every gripper dot this far inside both images
   // Grasp.
   double pregrasp_height_m = 0.06;     // above the grasp, within the holder's marked plane
   double grasp_max_speed_m_s = 0.08;
@@ -97,6 +104,7 @@ struct DrawConfig {
   // Model: the tip mark in g and the tip (undeformed) in g, from cell/thesis_cell.
   Vec3 tip_mark_g = Vec3::Zero();
   Vec3 tip_g = Vec3::Zero();
+  Pose pen_in_gripper = Pose::Identity();
   PhaseLimits limits;
 };
 DrawConfig defaultDrawConfig();
@@ -180,17 +188,25 @@ class DrawMission : public firmware::Mission {
     double slope_sigma_rad, height_sigma_m;
   };
 
-  // Perception.
+  // Perception. The gripper's four dots and the pen's tip mark have a tracker each.
+  enum class Object : std::uint8_t { kGripperDots, kTipMark };
+  FeatureTracker& trackerOf(Object o);
+  const FeatureTracker& trackerOf(Object o) const;
+  int countOf(Object o) const;
+  int biasSlot(Object o, int i) const;
+  Vec3 modelPoint(Object o, int i) const;  // in g: what the Jacobian and the tracker input use
+  Vec2 bandImage(int k, const Pose& t_b_g) const;
+  Vec2 modelImage(Object o, int i, int k, const Pose& t_b_g) const;  // where the blob appears
   void takeFrames(const firmware::TickInputs& in);
   bool findBlobs(int cam, BlobList* list);
   bool acquireScene();
   void accumulateScene(int cam);
   bool finishScene(std::string* why);
-  bool acquireByPrediction(int first_feature, const Vec3* points_g, int n, double t_s);
-  bool tracksOk(int first_feature, int n) const;
-  bool reacquire(int first_feature, const Vec3* points_g, int n, double t_s);
-  void predict(int first_feature, int n, double t_s, StereoFeatures* y) const;
-  void feedTracker(int first_feature, const Vec3* points_g, int n, const Vec6& screw, double t_s);
+  bool acquireByPrediction(Object o);
+  bool tracksOk(Object o) const;
+  bool reacquire(Object o);
+  void predict(Object o, double t_s, StereoFeatures* y) const;
+  void feedTracker(Object o, const Vec6& screw, double t_s);
 
   // Motion.
   static constexpr int kMaxRefusals = 25;  // trajectory steps refused in a row before giving up
@@ -241,7 +257,8 @@ class DrawMission : public firmware::Mission {
 
   // Perception state.
   BlobFinder finder_;
-  FeatureTracker tracker_;
+  FeatureTracker dots_tracker_;
+  FeatureTracker tip_tracker_;
   std::array<GrayImage, 2> image_{};
   std::array<double, 2> image_t_s_{-1.0, -1.0};
   std::array<bool, 2> image_new_{};
@@ -257,6 +274,8 @@ class DrawMission : public firmware::Mission {
   // tracked feature when it was first found: where to look for it again.
   std::array<std::array<Vec2, kMaxFeaturesPerCamera>, 2> fk_bias_{};
   Pose holder_b_ = Pose::Identity();
+  double holder_fit_rms_px_ = 0.0;
+  std::array<std::array<Vec2, kHolderMarks>, 2> marks_measured_{};
   Vec2 pen_xy_ = Vec2::Zero();
   BoardDots dots_;
   DotPath path_;
