@@ -463,12 +463,16 @@ Vec3 DrawMission::modelPoint(Object o, int i) const {
 
 Vec2 DrawMission::bandImage(int k, const Pose& t_b_g) const {
   // The band round the square pen at the tip mark: the camera sees one or two of its four
-  // faces. Its blob's centroid is the mean of the faces' images weighted by their image areas,
+  // faces. The blob's centroid is the mean of the faces' images weighted by their image areas,
   // which go as n . d / |d|^3 (d from the face to the camera), each face's image about the
-  // image of its centre.
+  // image of its centre (that is its area centroid to 0.003 px here). A face seen nearly edge
+  // on is a sliver of partly dark pixels that the blob's threshold leaves out: its weight
+  // fades out as its image narrows from 1.8 to 0.8 px (fitted on rendered bands: the model
+  // then meets the measured centroid to 0.25 px RMS across the work area, 0.33 px without).
   const Pose t_b_p = t_b_g * cfg_.pen_in_gripper;
   const Vec3 camera = rig_.T_c_b(k).inverse().translation();
   const double hw = 0.5 * cell::kPenWidth_m;
+  const double f_px = rig_.cam[k].K(0, 0);
   Vec2 sum = Vec2::Zero();
   double weight = 0.0;
   for (int f = 0; f < 4; ++f) {
@@ -476,9 +480,13 @@ Vec2 DrawMission::bandImage(int k, const Pose& t_b_g) const {
     const Vec3 n_p(std::cos(a), std::sin(a), 0.0);
     const Vec3 x_b = t_b_p * (hw * n_p + Vec3(0.0, 0.0, cell::kPenTipMarkHeight_m));
     const Vec3 d = camera - x_b;
-    const double c = (t_b_p.rotation() * n_p).dot(d);
+    const double dist = d.norm();
+    const double c = (t_b_p.rotation() * n_p).dot(d) / dist;  // cos of the viewing angle
     if (c <= 0.0) continue;
-    const double w = c / (d.squaredNorm() * d.norm());
+    const double width_px = cell::kPenWidth_m * c * f_px / dist;
+    const double s = std::clamp(width_px - kBandSliverPx, 0.0, 1.0);
+    const double w = c / (dist * dist) * s * s * (3.0 - 2.0 * s);
+    if (w <= 0.0) continue;
     sum += w * rig_.projectBase(k, x_b);
     weight += w;
   }
@@ -617,6 +625,34 @@ void DrawMission::tipReference(const Vec3& target_mark_b, StereoFeatures* y_r) c
   for (int k = 0; k < kCameras; ++k) y_r->uv[k][0] = bandImage(k, target);
 }
 
+bool DrawMission::markFromImages(const StereoFeatures& y, Vec3* mark_b) const {
+  // Gauss-Newton on the band model's images of both cameras (4 rows, 3 unknowns) from *mark_b.
+  Vec3 x = *mark_b;
+  auto residual = [&](const Vec3& m) {
+    Pose t = t_meas_;
+    t.translation() += m - t_meas_ * cfg_.tip_mark_g;
+    Vec4 r;
+    r.head<2>() = bandImage(0, t) - y.uv[0][0];
+    r.tail<2>() = bandImage(1, t) - y.uv[1][0];
+    return r;
+  };
+  for (int it = 0; it < 3; ++it) {
+    const Vec4 r = residual(x);
+    Eigen::Matrix<double, 4, 3> j;
+    for (int c = 0; c < 3; ++c) {
+      Vec3 d = Vec3::Zero();
+      d(c) = 1e-4;
+      j.col(c) = (residual(x + d) - residual(x - d)) / 2e-4;
+    }
+    const Vec3 step = (j.transpose() * j).ldlt().solve(-j.transpose() * r);
+    if (!step.allFinite() || step.norm() > 0.05) return false;
+    x += step;
+    if (step.norm() < 1e-6) break;
+  }
+  *mark_b = x;
+  return true;
+}
+
 void DrawMission::startJointMove(const Joints& goal, double t_s) {
   joint_move_.plan(q_cmd_, goal, limits_, cfg_.joint_speed_fraction);
   (void)t_s;
@@ -695,7 +731,9 @@ void DrawMission::beginPhase(DrawPhase p, double t_s) {
       enterStage(Stage::kRetract, t_s);
       return;
     case DrawPhase::kHome:
-      startJointMove(q_start_, t_s);
+      // Back to where the arm waited during the acquisition, in a straight line well above the
+      // board (the pen in the gripper would cross it on a joint move to the start pose).
+      cart_move_.plan(robot_->forward(q_cmd_), cfg_.park_b, cfg_.home_speed_m_s);
       enterStage(Stage::kHome, t_s);
       return;
     case DrawPhase::kCount:
@@ -919,24 +957,34 @@ bool DrawMission::forceStep(const TickInputs& in, const Vec3& target_dot, bool* 
   fi.tool_b = tip;
   const bool vision = tracksOk(Object::kTipMark) && !machine_.holding();
   if (vision) {
-    // The reference: the tip mark where it will be when the tip is over the dot at the same
-    // height above the board as now. So the reference never asks for a motion off the plane
-    // (which the cameras, looking down at 50 deg, would mistake for a motion along it).
-    const double height = tip.z() - plane.height(tip);
-    tipReference(markTarget(target_dot, height), &y_ref_);
+    // The reference: the tip mark moved parallel to the board from where the cameras see it
+    // now to above the dot. So it never asks for a motion off the plane, which the cameras,
+    // both looking down at about 50 deg, would mistake for a motion along it (the plane's
+    // estimate gives the slope only; the height is the band's own, from both images through
+    // the band's model, not the kinematics, which the pen's place in the gripper would bias).
     predict(Object::kTipMark, in.t_s, &y_now_);
+    Vec3 mark = t_meas_ * cfg_.tip_mark_g;
+    markFromImages(y_now_, &mark);
+    const Vec3 to_dot = target_dot - (mark - t_meas_.rotation() * (cfg_.tip_mark_g - cfg_.tip_g));
+    const Vec3 target(mark.x() + to_dot.x(), mark.y() + to_dot.y(), mark.z() + plane.p1 * to_dot.x() + plane.p2 * to_dot.y());
+    tipReference(target, &y_ref_);
+    // The full target of (2.51): the band where it is when the tip presses on the dot at F_r
+    // (the undeformed tip F_r / k_z below the surface); the unconstrained translation toward it
+    // lies in the board, whatever the plane's estimate says.
+    StereoFeatures y_contact;
+    tipReference(markTarget(target_dot, -force_->settings().force_ref_n / force_->stiffness()), &y_contact);
     servo_points_ = 1;
     image_err_px_ = meanAbsError(y_ref_, y_now_, 1);
-    GripperPoints mark;
-    mark.count = 1;
-    mark.p_g[0] = cfg_.tip_mark_g;
+    GripperPoints band;
+    band.count = 1;
+    band.p_g[0] = cfg_.tip_mark_g;
     StereoJacobian jac;
     ConstrainedLaw cl;
     Vec3 offset = Vec3::Zero();
-    const bool ok = stereoJacobian(rig_, t_meas_, mark, Redundancy::kEpipolar, &jac) == JacobianStatus::kOk &&
+    const bool ok = stereoJacobian(rig_, t_meas_, band, Redundancy::kEpipolar, &jac) == JacobianStatus::kOk &&
                     moves(constrainedLaw(jac, imageError(jac, y_ref_, y_now_), plane.p1, plane.p2,
                                          params_->get(param_base_ + kDrawGain), kServoPinvPolicy, &cl)) &&
-                    moves(unconstrainedTranslation(jac, imageError(jac, y_ref_, y_now_), kServoPinvPolicy, &offset));
+                    moves(unconstrainedTranslation(jac, imageError(jac, y_contact, y_now_), kServoPinvPolicy, &offset));
     if (ok) {
       Vec2 xy = cl.xy_dot_m_s;  // K_v [J^3_v,c]^+ (y_r - y) of (2.49)
       const double v_max = params_->get(param_base_ + kDrawSpeed);
@@ -944,7 +992,10 @@ bool DrawMission::forceStep(const TickInputs& in, const Vec3& target_dot, bool* 
       fi.vision_valid = true;
       fi.vision_xy_dot = xy;
       fi.vision_offset_b = offset;  // [J^3_v]^+ (y_r - y) of (2.51)
-      *at_dot = offset.head<2>().norm() < cfg_.dot_reached_m;
+      // Reached: the motion in the plane that the image error asks for is shorter than
+      // dot_reached_m. (Not the unconstrained offset: the two cameras look down at about the
+      // same angle, so a v error is explained as much by height as by X.)
+      *at_dot = cl.xy_dot_m_s.norm() / params_->get(param_base_ + kDrawGain) < cfg_.dot_reached_m;
     }
   }
   const force::ForceCommand c = force_->step(fi);
@@ -1023,8 +1074,11 @@ void DrawMission::stepRetract(const TickInputs& in) {
 
 void DrawMission::stepHome(const TickInputs& in) {
   const double t = in.t_s;
-  q_cmd_ = joint_move_.at(stageTime(t));
-  if (stageTime(t) >= joint_move_.duration() + cfg_.settle_s) next(t);
+  if (cart_move_.step(*robot_, stageTime(t), q_cmd_, &q_cmd_) == MoveStatus::kUnreachable) {
+    machine_.fail(t, "the way home leaves the arm's reach");
+    return;
+  }
+  if (stageTime(t) >= cart_move_.duration() + cfg_.settle_s) next(t);
 }
 
 void DrawMission::recordReference(const char* what, const StereoFeatures& y_r, double t_s) {

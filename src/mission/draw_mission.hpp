@@ -20,7 +20,7 @@
 //   draw      dot to dot: the constrained 3-DOF servo with force control and feed-forward, the
 //             law of (2.49), and the on-line plane estimate from the contact (2.50) and the
 //             vision (2.51);
-//   retract   a straight move up off the board; home: a joint move back to the start.
+//   retract   a straight move up off the board; home: a straight move back to the park pose.
 // Every phase has a timeout and a safe exit; a lost feature holds the robot (in contact the
 // force control goes on) while the mission re-acquires it, and gives up after a timeout
 // (mission/phases). The screws become joint set-points through the one-sample trajectory
@@ -61,6 +61,7 @@ constexpr int kHolderMarks = 4;
 constexpr int kScanThreshold = 75;
 constexpr int kDarkThreshold = 90;
 constexpr int kBandThreshold = 80;  // the pen's black band (20-30) over the table, board or ink
+constexpr double kBandSliverPx = 0.8;  // a band face narrower than this in the image is not seen
 
 // The mission's fixed settings (the run-time ones are parameters: kDrawParams).
 struct DrawConfig {
@@ -97,8 +98,9 @@ struct DrawConfig {
   double transfer_gain_per_s = 2.0;
   double transfer_max_speed_m_s = 0.08;
   double retract_height_m = 0.05;
+  double home_speed_m_s = 0.15;
   // Draw.
-  double dot_reached_m = 0.001;        // the next dot once the vision's offset is this short
+  double dot_reached_m = 0.0007;       // the next dot once the vision's in-plane offset is this short
   double prior_sigma_z_m = 0.002;      // height error of a triangulated dot (the plane's prior)
   force::ForceSettings force;          // period_s and the gain follow the loop's rate
   // Model: the tip mark in g and the tip (undeformed) in g, from cell/thesis_cell.
@@ -216,6 +218,9 @@ class DrawMission : public firmware::Mission {
   Vec3 tipKinematic() const;
   Vec3 markTarget(const Vec3& dot_b, double height_above_m) const;
   void tipReference(const Vec3& target_mark_b, StereoFeatures* y_r) const;
+  // The tip mark's position (base) that the band model puts at the measured images y (a
+  // stereo triangulation through the model); false (and *mark_b unchanged) if it diverges.
+  bool markFromImages(const StereoFeatures& y, Vec3* mark_b) const;
 
   // Phases.
   void stepAcquire(const firmware::TickInputs& in);
