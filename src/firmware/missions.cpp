@@ -2,18 +2,20 @@
 #include "calibmission/calibrate_mission.hpp"
 #include "firmware/hold_mission.hpp"
 #include "firmware/mission.hpp"
+#include "mission/draw_mission.hpp"
 
 #include <cstring>
 
 namespace vgfc::firmware {
 namespace {
 HoldMission g_hold;
-calibmission::CalibrateMission g_calibrate;
+mission::DrawMission g_draw;  // 1.3 MB of image buffers and tracks, static
+calibmission::CalibrateMission g_calibrate;  // its image buffers are allocated by init()
 struct Entry {
   const char* name;
   Mission* mission;
 };
-const Entry kMissions[] = {{"hold", &g_hold}, {"calibrate", &g_calibrate}};
+const Entry kMissions[] = {{"draw", &g_draw}, {"calibrate", &g_calibrate}, {"hold", &g_hold}};
 }  // namespace
 
 Mission* findMission(const char* name) {
@@ -22,9 +24,8 @@ Mission* findMission(const char* name) {
   return nullptr;
 }
 
-// The thesis missions (calibrate, draw) join this table with the mission module; until then
-// the hold mission is the default.
-const char* defaultMissionName() { return "hold"; }
-const char* missionNames() { return "hold, calibrate"; }
+// The thesis experiment is the default (DESIGN 7.2).
+const char* defaultMissionName() { return "draw"; }
+const char* missionNames() { return "draw, calibrate, hold"; }
 
 }  // namespace vgfc::firmware
