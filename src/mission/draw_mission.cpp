@@ -164,7 +164,7 @@ bool DrawMission::initWith(const firmware::MissionContext& context, const Stereo
   // the ink, so a window's own threshold would split those: a fixed one below the ink, and the
   // weights I_t - I of section 2.3 (a black band of many pixels needs no rim pixels).
   TrackerConfig tip = tc;
-  tip.blob.window_size = 15;
+  tip.blob.window_size = 21;
   tip.blob.threshold_mode = ThresholdMode::kFixed;
   tip.blob.fixed_threshold = kBandThreshold;
   tip.blob.weight = CentroidWeight::kThreshold;
@@ -467,8 +467,9 @@ Vec2 DrawMission::bandImage(int k, const Pose& t_b_g) const {
   // which go as n . d / |d|^3 (d from the face to the camera), each face's image about the
   // image of its centre (that is its area centroid to 0.003 px here). A face seen nearly edge
   // on is a sliver of partly dark pixels that the blob's threshold leaves out: its weight
-  // fades out as its image narrows from 1.8 to 0.8 px (fitted on rendered bands: the model
-  // then meets the measured centroid to 0.25 px RMS across the work area, 0.33 px without).
+  // fades out as its image narrows below kBandSliverPx + 1 px. On rendered 20 mm bands across
+  // the work area the model meets the tracker's centroid to 0.19 px RMS, 0.36 px at worst
+  // (docs/results/mission.md).
   const Pose t_b_p = t_b_g * cfg_.pen_in_gripper;
   const Vec3 camera = rig_.T_c_b(k).inverse().translation();
   const double hw = 0.5 * cell::kPenWidth_m;

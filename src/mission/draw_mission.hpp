@@ -61,7 +61,7 @@ constexpr int kHolderMarks = 4;
 constexpr int kScanThreshold = 75;
 constexpr int kDarkThreshold = 90;
 constexpr int kBandThreshold = 80;  // the pen's black band (20-30) over the table, board or ink
-constexpr double kBandSliverPx = 0.8;  // a band face narrower than this in the image is not seen
+constexpr double kBandSliverPx = 0.0;  // a band face narrower than this (+1 px) in the image fades out
 
 // The mission's fixed settings (the run-time ones are parameters: kDrawParams).
 struct DrawConfig {
