@@ -126,14 +126,14 @@ void CalibrateMission::start(const firmware::TickInputs& in) {
   count_ = std::min(count_, static_cast<int>(plan_.poses.size()));
   q_start_ = in.joints->q_rad;
   t_start_s_ = in.t_s;
-  t_end_s_ = in.t_s;
+  t_last_s_ = in.t_s;
   captured_ = 0;
   visit_ = 0;
   failure_[0] = '\0';
   orderNearestFirst(*robot_, mount_, plan_.poses.data(), count_, q_start_, config_, order_.data());
   // The moves this order makes: the first from the start, the last back to it (neither may go
   // lower than the start's lowest point or the floor), each within the workspace box.
-  const double start_low = lowestPoint(*robot_, mount_, q_start_) - 0.005;
+  const double start_low = lowestPoint(*robot_, mount_, q_start_) - kStartTolerance_m;
   const double floor_z = config_.floor_z_m;
   start_failed_ = false;
   const Joints& first = plan_.poses[static_cast<std::size_t>(order_[0])].q;
@@ -167,15 +167,17 @@ bool CalibrateMission::settled(const firmware::TickInputs& in) const {
   return (in.joints->q_rad - q_to_).cwiseAbs().maxCoeff() < kSettleTol_rad;
 }
 
+std::size_t CalibrateMission::imageOffset(int n, int camera) const {
+  return (static_cast<std::size_t>(n) * 2 + static_cast<std::size_t>(camera)) * static_cast<std::size_t>(width_) *
+         static_cast<std::size_t>(height_);
+}
+
 GrayView CalibrateMission::image(int n, int camera) const {
-  const std::size_t size = static_cast<std::size_t>(width_) * height_;
-  return {pixels_.data() + (static_cast<std::size_t>(n) * 2 + static_cast<std::size_t>(camera)) * size, width_, height_,
-          width_};
+  return {pixels_.data() + imageOffset(n, camera), width_, height_, width_};
 }
 
 void CalibrateMission::copyFrame(const hal::Frame& frame, int n, int camera) {
-  const GrayView dst = image(n, camera);
-  std::uint8_t* out = const_cast<std::uint8_t*>(dst.data);
+  std::uint8_t* out = pixels_.data() + imageOffset(n, camera);
   for (int y = 0; y < height_; ++y) std::memcpy(out + static_cast<std::ptrdiff_t>(y) * width_, frame.image.row(y), width_);
 }
 
@@ -184,10 +186,8 @@ void CalibrateMission::step(const firmware::TickInputs& in, firmware::MissionOut
   out->gripper_closed = false;
   out->q_cmd_rad = q_to_;
   settle_err_rad_ = (in.joints->q_rad - q_to_).cwiseAbs().maxCoeff();
-  if (start_failed_ && stage_ != Stage::kFailed) {
-    out->q_cmd_rad = *in.q_cmd_prev;
-    fail(out, "%s", failure_);
-  }
+  t_last_s_ = in.t_s;
+  if (start_failed_) stage_ = Stage::kFailed;  // failure_ says why
   switch (stage_) {
     case Stage::kMove:
     case Stage::kReturn: {
@@ -210,7 +210,6 @@ void CalibrateMission::step(const firmware::TickInputs& in, firmware::MissionOut
       if (rest_since_s_ >= 0.0 && in.t_s - rest_since_s_ >= params_->get(param_base_ + kCalSettle)) {
         if (stage_ == Stage::kReturnSettle) {
           stage_ = Stage::kDone;
-          t_end_s_ = in.t_s;
           break;
         }
         stage_ = Stage::kCapture;
@@ -291,7 +290,7 @@ void CalibrateMission::summarize(nlohmann::json* summary) const {
   auto v = [](const Vec3& x, double scale) { return json::array({x.x() * scale, x.y() * scale, x.z() * scale}); };
   json cal = {{"poses", count_},
               {"captured", captured_},
-              {"time_s", t_end_s_ - t_start_s_},
+              {"time_s", t_last_s_ - t_start_s_},
               {"plan",
                {{"candidates", plan_.candidates},
                 {"visible", plan_.visible},

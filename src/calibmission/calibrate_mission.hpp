@@ -65,6 +65,7 @@ class CalibrateMission : public firmware::Mission {
   void beginMove(const Joints& from, const Joints& to, double t_s);
   bool settled(const firmware::TickInputs& in) const;
   void fail(firmware::MissionOutput* out, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
+  std::size_t imageOffset(int n, int camera) const;
   void copyFrame(const hal::Frame& frame, int n, int camera);
 
   // Init.
@@ -95,7 +96,7 @@ class CalibrateMission : public firmware::Mission {
   int q_samples_ = 0;
   std::array<Pose, kMaxPoses> reported_{};
   double settle_err_rad_ = 0.0;
-  double t_start_s_ = 0.0, t_end_s_ = 0.0;
+  double t_start_s_ = 0.0, t_last_s_ = 0.0;
   bool start_failed_ = false;
   char failure_[96] = {};
 };

@@ -14,7 +14,6 @@ namespace vgfc::calibmission {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr double kStartTolerance_m = 0.005;  // a first move may dip this much below where it starts
 constexpr int kParams = 28;  // step 3 without distortion: K1, K2 (5 each), T_c1_b, T_c1_c2, T_t_g (6 each)
 
 // The candidate grid: the target centre's direction from the cameras' midpoint (offsets of the

@@ -36,6 +36,9 @@
 namespace vgfc::calibmission {
 
 constexpr int kMaxPlanPoses = 64;
+// A move from the start may dip this far below the start's lowest point when that is below the
+// floor (the arm may start low, over the table, with the target mounted).
+constexpr double kStartTolerance_m = 0.005;
 
 // The controller's model of the target on the gripper.
 struct TargetMount {
@@ -109,7 +112,7 @@ std::array<Vec3, 4> plateCorners(const TargetMount& mount);
 
 // The order that visits poses[0..count) nearest first in joint time (Irb2000::jointDistance)
 // from q_from, when every move of it is clear (floor as segmentClear, the first move's floor
-// lowered to 5 mm below where it starts if that is lower); else the given order. Writes order[0..count),
+// lowered to kStartTolerance_m below where it starts if that is lower); else the given order. Writes order[0..count),
 // returns true for the nearest-first order. No allocation; count <= kMaxPlanPoses.
 bool orderNearestFirst(const Irb2000& robot, const TargetMount& mount, const PlannedPose* poses, int count,
                        const Joints& q_from, const PlanConfig& config, int* order);
