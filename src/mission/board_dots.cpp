@@ -102,7 +102,9 @@ BoardDotStatus findBoardDots(const StereoRig& rig, const BlobList& list1, const 
       const BlobCandidate& a = list1.blob[static_cast<std::size_t>(i)];
       const BlobCandidate& b = list2.blob[static_cast<std::size_t>(j)];
       const double lo = std::min(a.area_px, b.area_px), hi = std::max(a.area_px, b.area_px);
-      if (!(lo > 0 && hi <= params.max_area_ratio * lo)) continue;
+      // Blobs of a few pixels vary by the pixel phase (1 to 3 px for one dot): alike if their
+      // ratio or their difference is small.
+      if (!(lo > 0 && (hi <= params.max_area_ratio * lo || hi - lo <= params.max_area_difference_px))) continue;
       const double r = epipolarResidualPx(rig, a.centroid_px, b.centroid_px);
       if (!(std::abs(r) <= params.max_epipolar_px)) continue;
       Triangulation t;

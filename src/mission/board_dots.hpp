@@ -25,7 +25,8 @@ struct BoardDotParams {
   double max_epipolar_px = 2.0;
   double min_z_m = 1.12;             // the height band of the board's surface (base z)
   double max_z_m = 1.32;
-  double max_area_ratio = 2.5;       // larger / smaller blob area of a pair
+  double max_area_ratio = 2.5;       // larger / smaller blob area of a pair ...
+  int max_area_difference_px = 3;    // ... or their difference
   double plane_tolerance_m = 0.006;  // a dot further from the others' plane is a wrong pair
   double max_tilt_rad = 0.26;        // 15 deg: a steeper plane of three or more dots is refused
 };

@@ -43,6 +43,7 @@ DrawConfig defaultDrawConfig() {
   c.acquire.fixed_threshold = kScanThreshold;
   // The thesis' dots are 2 mm in radius, about 0.85 px at 2 m: a blob may be a single pixel.
   c.acquire.min_area_px = 1;
+  c.acquire.max_elongation = 4.0;  // a 1 x 3 px blob is a dot too
   c.acquire.min_fill = 0.4;
   c.acquire.max_fill = 2.5;
   return c;
@@ -158,6 +159,7 @@ bool DrawMission::initWith(const firmware::MissionContext& context, const Stereo
   TrackerConfig tc;
   tc.blob.min_area_px = 1;
   tc.blob.window_size = 9;
+  tc.blob.max_elongation = 4.0;  // a 1 x 3 px blob is a dot too (its shape is the pixel phase)
   tc.max_area_ratio = 4.0;
   // The tip mark is the band round the pen: 8 mm tall and 16 mm wide, a 7 x 2 px bar or an L
   // of two faces, in a window that holds it whole. It crosses the table, the board's edge and
