@@ -116,7 +116,7 @@ TEST(SimBinary, ControllerSectionSetsTheRateAndTheForceReference) {
   if (!built()) return;
   const std::string dir = tempDir();
   write(dir + "/s.json", R"({"name": "slow", "seed": 4, "controller": {"rate_hz": 15, "force_ref_n": 3.5}})");
-  const Outcome r = vgfc("--scene " + dir + "/s.json --out " + dir + "/run --param MIS_HOLD_S=1 --quiet");
+  const Outcome r = vgfc("--scene " + dir + "/s.json --out " + dir + "/run --mission hold --param MIS_HOLD_S=1 --quiet");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json s = summaryOf(dir + "/run");
   EXPECT_NEAR(s["loop"]["rate_hz"].get<double>(), 15.0, 1e-6);
@@ -134,7 +134,7 @@ TEST(SimBinary, SameSceneAndSeedGiveByteIdenticalTelemetry) {
   std::string csv[3];
   for (int i = 0; i < 3; ++i) {
     const std::string dir = tempDir();
-    const Outcome r = vgfc("--out " + dir + " --param MIS_HOLD_S=2 --quiet --seed " + (i < 2 ? "5" : "6"));
+    const Outcome r = vgfc("--out " + dir + " --mission hold --param MIS_HOLD_S=2 --quiet --seed " + (i < 2 ? "5" : "6"));
     ASSERT_EQ(r.code, 0) << r.err;
     csv[i] = readAll(dir + "/telemetry.csv");
   }
@@ -147,7 +147,7 @@ TEST(SimBinary, NothingIsAllocatedAfterTheSealHoweverLongItRuns) {
   if (!built()) return;
   for (const char* hold : {"1", "12"}) {
     const std::string dir = tempDir();
-    const Outcome r = vgfc(std::string("--out ") + dir + " --quiet --param MIS_HOLD_S=" + hold);
+    const Outcome r = vgfc(std::string("--out ") + dir + " --quiet --mission hold --param MIS_HOLD_S=" + hold);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(summaryOf(dir)["loop"]["heap_allocs_after_seal"], 0) << "hold " << hold << " s";
   }
@@ -164,7 +164,7 @@ TEST(SimBinary, FaultScenesEndTheRunWithTheirFault) {
                {"fault_wrench_nan", "force_saturated", 4}};
   for (const auto& c : cases) {
     const std::string dir = tempDir();
-    const Outcome r = vgfc(std::string("--scene tests/scenes/") + c.scene + ".json --out " + dir + " --quiet --param MIS_HOLD_S=3");
+    const Outcome r = vgfc(std::string("--scene tests/scenes/") + c.scene + ".json --out " + dir + " --quiet --mission hold --param MIS_HOLD_S=3");
     EXPECT_EQ(r.code, c.code) << c.scene << ": " << r.err;
     const nlohmann::json s = summaryOf(dir);
     ASSERT_TRUE(s["fault"].is_object()) << c.scene;
@@ -177,7 +177,7 @@ TEST(SimBinary, FaultScenesEndTheRunWithTheirFault) {
   // The camera faults only matter to a mission that watches the cameras (tests/unit/
   // test_sim_faults.cpp); here they must parse and run.
   for (const char* scene : {"fault_camera_drop", "fault_camera_occlusion"}) {
-    const Outcome r = vgfc(std::string("--scene tests/scenes/") + scene + ".json --quiet --param MIS_HOLD_S=1");
+    const Outcome r = vgfc(std::string("--scene tests/scenes/") + scene + ".json --quiet --mission hold --param MIS_HOLD_S=1");
     EXPECT_EQ(r.code, 0) << scene << ": " << r.err;
   }
 }
