@@ -49,10 +49,11 @@ bool CalibrateMission::init(const firmware::MissionContext& context, std::string
   limits_ = *context.limits;
   param_base_ = params_->find(kCalibrateParams[0].name);
   if (param_base_ < 0) param_base_ = params_->add(kCalibrateParams, kCalParamCount);
+  ws_param_ = params_->find("SAFE_WS_XMIN");  // XMIN XMAX YMIN YMAX ZMIN ZMAX in a row
   speed_scale_param_ = params_->find("SAFE_SPEED_SCALE");
   stop_decel_param_ = params_->find("SAFE_STOP_DECEL");
   joint_margin_param_ = params_->find("SAFE_JLIM_MARGIN");
-  if (param_base_ < 0 || speed_scale_param_ < 0 || stop_decel_param_ < 0 || joint_margin_param_ < 0) {
+  if (param_base_ < 0 || ws_param_ < 0 || speed_scale_param_ < 0 || stop_decel_param_ < 0 || joint_margin_param_ < 0) {
     *error = "calibrate mission: cannot register CAL_* or find the SAFE_* parameters";
     return false;
   }
@@ -114,6 +115,15 @@ double CalibrateMission::moveDuration(const Joints& a, const Joints& b) const {
   return t;
 }
 
+bool CalibrateMission::moveInsideWorkspace(const Joints& a, const Joints& b) const {
+  for (int i = 0; i <= config_.segment_samples; ++i) {
+    const Vec3 p = robot_->forward(Joints(a + (static_cast<double>(i) / config_.segment_samples) * (b - a))).translation();
+    for (int k = 0; k < 3; ++k)
+      if (p[k] < params_->get(ws_param_ + 2 * k) || p[k] > params_->get(ws_param_ + 2 * k + 1)) return false;
+  }
+  return true;
+}
+
 void CalibrateMission::beginMove(const Joints& from, const Joints& to, double t_s) {
   q_from_ = from;  // (from may be q_to_ itself)
   q_to_ = to;
@@ -131,18 +141,27 @@ void CalibrateMission::start(const firmware::TickInputs& in) {
   visit_ = 0;
   failure_[0] = '\0';
   orderNearestFirst(*robot_, mount_, plan_.poses.data(), count_, q_start_, config_, order_.data());
-  // The moves this order makes: the first from the start, the last back to it (neither may go
-  // lower than the start's lowest point or the floor), each within the workspace box.
+  // The moves this order makes: the first from the start and the last back to it may not go
+  // lower than the start's lowest point or the floor; every move keeps the tool point inside
+  // the supervisor's workspace box (SAFE_WS_*).
   const double start_low = lowestPoint(*robot_, mount_, q_start_) - kStartTolerance_m;
-  const double floor_z = config_.floor_z_m;
+  const double floor_z = std::min(config_.floor_z_m, start_low);
   start_failed_ = false;
   const Joints& first = plan_.poses[static_cast<std::size_t>(order_[0])].q;
   const Joints& last = plan_.poses[static_cast<std::size_t>(order_[static_cast<std::size_t>(count_ - 1)])].q;
-  if (!segmentClear(*robot_, mount_, q_start_, first, std::min(floor_z, start_low), config_.segment_samples) ||
-      !segmentClear(*robot_, mount_, last, q_start_, std::min(floor_z, start_low), config_.segment_samples)) {
+  if (!segmentClear(*robot_, mount_, q_start_, first, floor_z, config_.segment_samples) ||
+      !segmentClear(*robot_, mount_, last, q_start_, floor_z, config_.segment_samples)) {
     std::snprintf(failure_, sizeof failure_, "calibrate: the move between the start and the poses would pass below %.2f m",
-                  std::min(floor_z, start_low));
+                  floor_z);
     start_failed_ = true;
+  }
+  for (int n = 0; n <= count_ && !start_failed_; ++n) {
+    const Joints& a = n == 0 ? q_start_ : plan_.poses[static_cast<std::size_t>(order_[static_cast<std::size_t>(n - 1)])].q;
+    const Joints& b = n == count_ ? q_start_ : plan_.poses[static_cast<std::size_t>(order_[static_cast<std::size_t>(n)])].q;
+    if (!moveInsideWorkspace(a, b)) {
+      std::snprintf(failure_, sizeof failure_, "calibrate: the move to pose %d leaves the workspace box SAFE_WS_*", n + 1);
+      start_failed_ = true;
+    }
   }
   beginMove(q_start_, first, in.t_s);
   stage_ = Stage::kMove;

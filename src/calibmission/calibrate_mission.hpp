@@ -64,6 +64,8 @@ class CalibrateMission : public firmware::Mission {
 
   void beginMove(const Joints& from, const Joints& to, double t_s);
   bool settled(const firmware::TickInputs& in) const;
+  // The tool point inside the SAFE_WS_* box all along the joint-space move a -> b (sampled).
+  bool moveInsideWorkspace(const Joints& a, const Joints& b) const;
   void fail(firmware::MissionOutput* out, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
   std::size_t imageOffset(int n, int camera) const;
   void copyFrame(const hal::Frame& frame, int n, int camera);
@@ -71,7 +73,7 @@ class CalibrateMission : public firmware::Mission {
   // Init.
   safety::ParamTable* params_ = nullptr;
   int param_base_ = -1;
-  int speed_scale_param_ = -1, stop_decel_param_ = -1, joint_margin_param_ = -1;
+  int ws_param_ = -1, speed_scale_param_ = -1, stop_decel_param_ = -1, joint_margin_param_ = -1;
   const Irb2000* robot_ = nullptr;
   JointLimits limits_;
   TargetMount mount_;

@@ -5,11 +5,11 @@
 //     supervisor's speed limit, its stopping point inside the joint range, the moves smooth;
 //   - every image was exposed after the arm had been at rest CAL_SETTLE_S at that pose, and the
 //     pose it reports is the forward kinematics of the measured joints there;
-//   - step() allocates nothing over the whole run (heap::Probe);
+//   - start() and step() allocate nothing over the whole run (heap::Probe);
 //   - summarize() writes the dataset of DESIGN 7.4 (io::readDataset reads it back);
 //   - every wait has a timeout that fails the mission with the reason: no frames, an arm that
-//     does not settle, frames of the wrong size; and init refuses a missing --out or an
-//     existing dataset.
+//     does not settle, frames of the wrong size; moves outside the supervisor's workspace box
+//     are refused at the start; and init refuses a missing --out or an existing dataset.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -55,7 +55,11 @@ class Cell {
     in_.joints = &joints_;
     in_.q_cmd_prev = &q_prev_;
     in_.dt_s = kDt;
-    mission_.start(inputs());
+    {
+      heap::Probe probe;
+      mission_.start(inputs());
+      allocations_ += probe.count();
+    }
     while (t_s() < max_s) {
       ++tick_;
       advance();
@@ -277,6 +281,18 @@ TEST(CalibrateMission, AnArmThatDoesNotSettleFails) {
   cell.lag_s_ = 1e4;  // the drives barely move
   EXPECT_EQ(cell.run(60.0), firmware::MissionState::kFailed);
   EXPECT_NE(cell.failure_.find("did not settle"), std::string::npos) << cell.failure_;
+  fs::remove_all(dir);
+}
+
+TEST(CalibrateMission, PosesOutsideTheSupervisorsWorkspaceBoxAreRefusedAtTheStart) {
+  const std::string dir = tempDir("box");
+  Cell cell(dir);
+  std::string error;
+  ASSERT_TRUE(cell.init(&error)) << error;
+  cell.set("SAFE_WS_ZMAX", 1.25);  // below every planned tool point
+  EXPECT_EQ(cell.run(1.0), firmware::MissionState::kFailed);
+  EXPECT_NE(cell.failure_.find("workspace box"), std::string::npos) << cell.failure_;
+  EXPECT_LT(cell.t_s(), 0.01);  // at the first step
   fs::remove_all(dir);
 }
 
