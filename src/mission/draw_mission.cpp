@@ -33,6 +33,11 @@ const safety::ParamDef kDrawParams[kDrawParamCount] = {
 
 DrawConfig defaultDrawConfig() {
   DrawConfig c;
+  // The (2.51) rows' errors (the calibration's, the band model's: tenths of a millimetre in
+  // height) last as long as the pen's view changes little, about a second, not the tracker's
+  // 0.1 s: counted as correlated over that long, they help the estimate while it is unsure
+  // without pulling the final slope (0.2 -> 0.05 deg at 15 Hz, where they weigh most).
+  c.force.plane.vision_correlation_s = 1.0;
   c.tip_mark_g = cell::tipMarkInGripper();
   c.tip_g = cell::penInGripper().translation();
   c.pen_in_gripper = cell::penInGripper();
@@ -198,6 +203,11 @@ void DrawMission::start(const TickInputs& in) {
   if (std::abs(1.0 / in.dt_s - designed_rate_hz_) > 0.01 * designed_rate_hz_)
     fs.gain_m_per_n_s = std::min(designed_gain_, 1.0 / (4.0 * fs.stiffness_n_per_m * 0.1));
   fs.force_ref_n = params_->get(param_base_ + kForceRef);
+  // A slow loop (the thesis' 15 Hz) sees the contact later and has fewer force samples per
+  // centimetre of line: the speeds toward the board and along it are bounded per tick.
+  const double rate_hz = 1.0 / in.dt_s;
+  fs.contact_speed_m_s = std::min(fs.contact_speed_m_s, cfg_.contact_step_m * rate_hz);
+  draw_speed_cap_m_s_ = cfg_.draw_step_m * rate_hz;
   force_.emplace(fs);
   PhaseLimits limits = cfg_.limits;
   limits.hold_timeout_s = params_->get(param_base_ + kHoldTimeout);
@@ -971,11 +981,14 @@ bool DrawMission::forceStep(const TickInputs& in, const Vec3& target_dot, bool* 
     const Vec3 to_dot = target_dot - (mark - t_meas_.rotation() * (cfg_.tip_mark_g - cfg_.tip_g));
     const Vec3 target(mark.x() + to_dot.x(), mark.y() + to_dot.y(), mark.z() + plane.p1 * to_dot.x() + plane.p2 * to_dot.y());
     tipReference(target, &y_ref_);
-    // The full target of (2.51): the band where it is when the tip presses on the dot at F_r
-    // (the undeformed tip F_r / k_z below the surface); the unconstrained translation toward it
-    // lies in the board, whatever the plane's estimate says.
+    // The full target of (2.51): the band where it will be when the tip presses on the dot as
+    // hard as it presses now (the undeformed tip F / k_z below the surface, F the filtered
+    // force in contact); the unconstrained translation toward it lies in the board, whatever
+    // the plane's estimate says, and a force error does not tilt it.
+    const double pressing_n =
+        force_->phase() == force::ContactPhase::kContact ? std::max(0.0, force_->reading().filtered_n) : 0.0;
     StereoFeatures y_contact;
-    tipReference(markTarget(target_dot, -force_->settings().force_ref_n / force_->stiffness()), &y_contact);
+    tipReference(markTarget(target_dot, -pressing_n / force_->stiffness()), &y_contact);
     servo_points_ = 1;
     image_err_px_ = meanAbsError(y_ref_, y_now_, 1);
     GripperPoints band;
@@ -990,7 +1003,7 @@ bool DrawMission::forceStep(const TickInputs& in, const Vec3& target_dot, bool* 
                     moves(unconstrainedTranslation(jac, imageError(jac, y_contact, y_now_), kServoPinvPolicy, &offset));
     if (ok) {
       Vec2 xy = cl.xy_dot_m_s;  // K_v [J^3_v,c]^+ (y_r - y) of (2.49)
-      const double v_max = params_->get(param_base_ + kDrawSpeed);
+      const double v_max = std::min(params_->get(param_base_ + kDrawSpeed), draw_speed_cap_m_s_);
       if (xy.norm() > v_max) xy *= v_max / xy.norm();
       fi.vision_valid = true;
       fi.vision_xy_dot = xy;

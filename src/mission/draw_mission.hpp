@@ -100,6 +100,8 @@ struct DrawConfig {
   double retract_height_m = 0.05;
   double home_speed_m_s = 0.15;
   // Draw.
+  double draw_step_m = 0.00135;        // the pen's speed along a line: at most this per tick
+  double contact_step_m = 0.0004;      // and toward the board where contact may come
   double dot_reached_m = 0.0007;       // the next dot once the vision's in-plane offset is this short
   double prior_sigma_z_m = 0.002;      // height error of a triangulated dot (the plane's prior)
   force::ForceSettings force;          // period_s and the gain follow the loop's rate
@@ -255,6 +257,7 @@ class DrawMission : public firmware::Mission {
   double context_force_ref_n_ = 2.0;
   double designed_rate_hz_ = 0.0;
   double designed_gain_ = 0.0;
+  double draw_speed_cap_m_s_ = 1.0;
   GripperPoints gripper_points_;
   std::array<Vec3, kGripperFeatures> gripper_dots_g_{};
   std::array<Vec2, kHolderMarks> holder_marks_{};

@@ -83,7 +83,7 @@ void PhaseMachine::next(double t_s) {
   leave(t_s);
   if (aborting_) {  // the safe exit's retract is done
     state_ = MachineState::kFailed;
-    std::snprintf(failure_, sizeof failure_, "%s", pending_failure_);
+    std::snprintf(failure_, sizeof failure_, "%s (the pen was retracted)", pending_failure_);
     ++changes_;
     return;
   }
@@ -123,7 +123,7 @@ void PhaseMachine::resume(double t_s) {
 void PhaseMachine::takeSafeExit(double t_s, const char* why) {
   if (!aborting_) failed_in_ = phase_;
   if (!aborting_ && safeExitOf(phase_) == SafeExit::kRetractThenFail) {
-    std::snprintf(pending_failure_, sizeof pending_failure_, "%s: %s (the pen was retracted)", toString(phase_),
+    std::snprintf(pending_failure_, sizeof pending_failure_, "%s: %s", toString(phase_),
                   why != nullptr && why[0] ? why : "failed");
     aborting_ = true;
     leave(t_s);
@@ -149,9 +149,14 @@ void PhaseMachine::abort(double t_s, const char* why) {
 
 void PhaseMachine::fail(double t_s, const char* why) {
   if (state_ != MachineState::kRunning) return;
-  if (!aborting_) failed_in_ = phase_;
   leave(t_s);
-  setFailure(toString(phase_), why);
+  if (aborting_) {  // on the way out already: keep the first reason
+    std::snprintf(failure_, sizeof failure_, "%s; then %s: %s", pending_failure_, toString(phase_),
+                  why != nullptr ? why : "failed");
+  } else {
+    failed_in_ = phase_;
+    setFailure(toString(phase_), why);
+  }
   state_ = MachineState::kFailed;
   ++changes_;
 }

@@ -21,6 +21,8 @@ TEST(DrawMission, FifteenHertzAndTiltedBoard) {
     const bool slow = i < 5;
     printRun(slow ? "15hz" : "tilted_8deg", runs[i]);
     expectCompleted(runs[i], slow ? thesis : Bounds{}, slow ? "15hz" : "tilted_8deg");
-    if (slow) EXPECT_DOUBLE_EQ(num(runs[i].summary, "loop.rate_hz"), 15.0);
+    if (slow) {
+      EXPECT_DOUBLE_EQ(num(runs[i].summary, "loop.rate_hz"), 15.0);
+    }
   }
 }

@@ -132,7 +132,7 @@ TEST(PhaseMachine, HoldStopsThePhaseClock) {
   // The scripted abort in approach retracts, and then (no next) the retract times out.
   EXPECT_EQ(m.state(), MachineState::kFailed);
   EXPECT_EQ(m.failedIn(), DrawPhase::kApproach);
-  EXPECT_NE(std::string(m.failure()).find("approach: scripted (the pen was retracted); then retract: timed out"),
+  EXPECT_NE(std::string(m.failure()).find("approach: scripted; then retract: timed out"),
             std::string::npos)
       << m.failure();
 }
@@ -229,4 +229,18 @@ TEST(PhaseMachine, AllocatesNothing) {
   }
   m.abort(5.0, "done");
   EXPECT_EQ(probe.count(), 0u);
+}
+
+TEST(PhaseMachine, FailDuringTheSafeExitKeepsTheFirstReason) {
+  PhaseMachine m;
+  m.start(0.0);
+  for (int i = 1; i <= 5; ++i) m.next(0.1 * i);  // draw
+  m.abort(1.0, "force control: force beyond the limit");
+  ASSERT_TRUE(m.aborting());
+  ASSERT_EQ(m.phase(), DrawPhase::kRetract);
+  m.fail(1.004, "stopped by the firmware");
+  EXPECT_EQ(m.state(), MachineState::kFailed);
+  EXPECT_EQ(m.failedIn(), DrawPhase::kDraw);
+  EXPECT_STREQ(m.failure(),
+               "draw: force control: force beyond the limit; then retract: stopped by the firmware");
 }
