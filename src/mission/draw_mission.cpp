@@ -220,6 +220,8 @@ void DrawMission::start(const TickInputs& in) {
   image_t_s_ = {-1.0, -1.0};
   image_new_ = {false, false};
   gripper_closed_ = false;
+  free_load_b_.setZero();
+  free_load_seen_ = false;
   stopped_ = false;
   segment_ = 0;
   refusals_ = 0;
@@ -918,6 +920,13 @@ void DrawMission::stepTransfer(const TickInputs& in) {
       }
       return;
     case Stage::kTransferServo: {
+      // The load of the free pen (the tool's weight, the sensor's bias), averaged over 0.5 s.
+      if (in.force_status == hal::ForceStatus::kOk && wrench_.force_n.allFinite()) {
+        const Vec3 f_b = t_meas_.rotation() * wrench_.force_n;
+        const double a = std::min(1.0, in.dt_s / 0.5);
+        free_load_b_ = free_load_seen_ ? Vec3(free_load_b_ + a * (f_b - free_load_b_)) : f_b;
+        free_load_seen_ = true;
+      }
       if (!tracksOk(Object::kTipMark)) {
         machine_.hold(t, "the tip mark");
         screw_.setZero();
@@ -965,7 +974,10 @@ bool DrawMission::forceStep(const TickInputs& in, const Vec3& target_dot, bool* 
   const Vec3 tip = tipKinematic();
   const force::BoardPlane plane = force_->plane();
   force::ForceInput fi;
-  fi.wrench.force_b = t_meas_.rotation() * wrench_.force_n;  // sensor axes = gripper axes
+  // Sensor axes = gripper axes. Relative to the load seen while the pen hung free during the
+  // transfer, so that even the samples before the force controller's own tare is done are
+  // near zero (the tool's weight, 12 N, would otherwise meet its 15 N limit in 1 N of noise).
+  fi.wrench.force_b = t_meas_.rotation() * wrench_.force_n - free_load_b_;
   fi.wrench.saturated = wrench_.saturated_mask != 0;
   fi.tool_b = tip;
   const bool vision = tracksOk(Object::kTipMark) && !machine_.holding();

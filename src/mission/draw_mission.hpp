@@ -306,6 +306,8 @@ class DrawMission : public firmware::Mission {
   bool gripper_closed_ = false;
   std::optional<force::ForceController> force_;
   hal::WrenchSample wrench_;
+  Vec3 free_load_b_ = Vec3::Zero();
+  bool free_load_seen_ = false;
   hal::ForceStatus force_status_ = hal::ForceStatus::kStale;
   int segment_ = 0;        // index into path_ of the dot being drawn to
   int refusals_ = 0;       // trajectory steps refused in a row
