@@ -121,7 +121,7 @@ extern const safety::ParamDef kDrawParams[kDrawParamCount];
 // The telemetry channels (channelNames(): names with units). Features: the gripper's dots 0-3
 // while grasping, the tip mark as feature 0 from the transfer on; the reference of feature 0.
 enum Channel : int {
-  kChPhase = 0,        // DrawPhase index
+  kChPhase = 0,        // DrawPhase index ("mission_phase")
   kChHolding = 1,      // 1 while a lost feature holds the robot
   kChCam1 = 2,         // u, v of features 0-3 in camera 1 (px)
   kChCam2 = 10,        // ... in camera 2

@@ -10,7 +10,7 @@ namespace vgfc::mission {
 
 const char* const* DrawMission::channelNames() const {
   static const char* const kNames[telemetry::kMissionChannels] = {
-      "phase", "holding",
+      "mission_phase", "holding",
       "c1_f0_u_px", "c1_f0_v_px", "c1_f1_u_px", "c1_f1_v_px", "c1_f2_u_px", "c1_f2_v_px", "c1_f3_u_px", "c1_f3_v_px",
       "c2_f0_u_px", "c2_f0_v_px", "c2_f1_u_px", "c2_f1_v_px", "c2_f2_u_px", "c2_f2_v_px", "c2_f3_u_px", "c2_f3_v_px",
       "c1_r0_u_px", "c1_r0_v_px", "c2_r0_u_px", "c2_r0_v_px", "img_err_px",

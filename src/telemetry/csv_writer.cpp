@@ -142,7 +142,7 @@ bool CsvWriter::flush() {
 
 bool CsvWriter::write(const Record& r) {
   if (fd_ < 0 || failed_) return false;
-  char row[1024];
+  char row[4096];  // a row of every field at full precision is about 1.6 KB
   std::size_t len = formatRow(r, row, sizeof row - 1);
   if (len == 0) return false;
   row[len++] = '\n';

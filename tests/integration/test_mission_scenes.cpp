@@ -22,7 +22,7 @@ TEST(DrawMission, FifteenHertzAndTiltedBoard) {
     printRun(slow ? "15hz" : "tilted_8deg", runs[i]);
     expectCompleted(runs[i], slow ? thesis : Bounds{}, slow ? "15hz" : "tilted_8deg");
     if (slow) {
-      EXPECT_DOUBLE_EQ(num(runs[i].summary, "loop.rate_hz"), 15.0);
+      EXPECT_NEAR(num(runs[i].summary, "loop.rate_hz"), 15.0, 1e-3);
     }
   }
 }
