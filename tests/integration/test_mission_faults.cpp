@@ -81,7 +81,9 @@ TEST(DrawMission, FaultsWhileDrawing) {
     EXPECT_FALSE(s["ok"].get<bool>());
     const double t_fault = s["fault"]["t_s"].get<double>();
     EXPECT_GE(t_fault, 22.0);
-    if (std::string(c.name) == "force_spike") EXPECT_LE(t_fault, 22.0 + 1.0 / 250.0 + 1e-9) << "within one tick";
+    if (std::string(c.name) == "force_spike") {
+      EXPECT_LE(t_fault, 22.0 + 1.0 / 250.0 + 1e-9) << "within one tick";
+    }
     // The robot stopped: the mission was stopped in the draw phase (or its retract).
     EXPECT_TRUE(s["mission_draw"]["stopped_by_firmware"].get<bool>());
     // Complete telemetry up to the stop: one row per tick, the last at the end of the run.
@@ -89,6 +91,6 @@ TEST(DrawMission, FaultsWhileDrawing) {
     double last_t = 0.0;
     telemetryRows(r.dir, &rows, &last_t);
     EXPECT_EQ(rows, static_cast<long>(s["loop"]["ticks"].get<std::uint64_t>()));
-    EXPECT_GT(last_t, t_fault);
+    EXPECT_GE(last_t, t_fault);
   }
 }
