@@ -4,9 +4,7 @@
 
 using namespace vgfc::test;
 
-// Disabled until the approach rides out 1 N of sensor noise (today a noise peak trips the
-// approach's force limit). Run it with --gtest_also_run_disabled_tests.
-TEST(DrawMission, DISABLED_NoisyCellWithinTwiceTheBounds) {
+TEST(DrawMission, NoisyCellWithinTwiceTheBounds) {
   ASSERT_EQ(access(kFirmware.c_str(), X_OK), 0) << kFirmware << " is not built (make all)";
   std::vector<MissionRun> runs;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/noisy.json", seed);

@@ -6,9 +6,7 @@
 
 using namespace vgfc::test;
 
-// Disabled until the 15 Hz plane estimate meets the thesis on every seed (seed 5: 0.34 deg
-// against 0.2); the tilted board passes. Run it with --gtest_also_run_disabled_tests.
-TEST(DrawMission, DISABLED_FifteenHertzAndTiltedBoard) {
+TEST(DrawMission, FifteenHertzAndTiltedBoard) {
   ASSERT_EQ(access(kFirmware.c_str(), X_OK), 0) << kFirmware << " is not built (make all)";
   std::vector<MissionRun> runs;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/thesis_15hz.json", seed);
