@@ -3,13 +3,13 @@
 // device is opened even when an earlier one failed, so the message names all that is missing
 // (exit code 3); nothing half-opened survives close().
 #include <cstdio>
-#include <numbers>
 #include <optional>
 #include <vector>
 
 #include "firmware/board_api.hpp"
 #include "firmware/exit_codes.hpp"
 #include "hal/dc1394/dc1394_camera.hpp"
+#include "hal/socketcan/board_joints.hpp"
 #include "hal/jr3/jr3_pci.hpp"
 #include "hal/jr3/jr3_sensor.hpp"
 #include "hal/posix/console_ports.hpp"
@@ -58,21 +58,7 @@ int open(const BoardConfig& config, const Options& options, hal::Hal* hal, std::
     return firmware::kExitBadInput;
   }
   hal::CanOpenConfig cc;
-  for (int j = 0; j < 6; ++j) {
-    const auto i = static_cast<std::size_t>(j);
-    cc.node_ids[i] = static_cast<std::uint8_t>(jb.node_ids[i]);
-    cc.scales[i] = hal::CountScale{jb.counts_per_rev[i] / (2.0 * std::numbers::pi), jb.zero_counts[i]};
-    if (!hal::validScale(cc.scales[i])) {
-      *message = "board file: joints.counts_per_rev: joint " + std::to_string(j + 1) + " does not fit 32-bit counts";
-      return firmware::kExitBadInput;
-    }
-  }
-  cc.convention.coupling = jb.j23_coupling;
-  cc.cycle_us = 1'000'000 / config.rate_hz;
-  cc.heartbeat_producer_ms = jb.heartbeat_ms;
-  cc.heartbeat_timeout_ms = jb.heartbeat_timeout_ms;
-  cc.feedback_timeout_cycles = jb.feedback_timeout_cycles;
-  cc.sdo_timeout_ms = jb.sdo_timeout_ms;
+  if (!hal::canOpenConfigFromBoard(config, &cc, message)) return firmware::kExitBadInput;
   if (!d.can.open(jb.interface.c_str(), err, sizeof err)) missing.emplace_back(err);
   d.joints.emplace(&d.can, &d.clock, cc);
 

@@ -1,28 +1,15 @@
 #include "hal/sim/assembly.hpp"
 
+#include "hal/socketcan/board_joints.hpp"
+
 #include <algorithm>
-#include <numbers>
 
 namespace vgfc::sim {
 
 bool CellAssembly::init(const CellScene& scene, const firmware::BoardConfig& board, std::string* error) {
   const firmware::JointBusConfig& jb = board.joints;
   hal::CanOpenConfig cc;
-  for (int j = 0; j < 6; ++j) {
-    const auto i = static_cast<std::size_t>(j);
-    cc.node_ids[i] = static_cast<std::uint8_t>(jb.node_ids[i]);
-    cc.scales[i] = hal::CountScale{jb.counts_per_rev[i] / (2.0 * std::numbers::pi), jb.zero_counts[i]};
-    if (!hal::validScale(cc.scales[i])) {
-      *error = "board file: joints.counts_per_rev: joint " + std::to_string(j + 1) + " does not fit 32-bit counts";
-      return false;
-    }
-  }
-  cc.convention.coupling = jb.j23_coupling;
-  cc.cycle_us = 1'000'000 / board.rate_hz;
-  cc.heartbeat_producer_ms = jb.heartbeat_ms;
-  cc.heartbeat_timeout_ms = jb.heartbeat_timeout_ms;
-  cc.feedback_timeout_cycles = jb.feedback_timeout_cycles;
-  cc.sdo_timeout_ms = jb.sdo_timeout_ms;
+  if (!hal::canOpenConfigFromBoard(board, &cc, error)) return false;
   // The drives start where the board file puts the arm, in their own counts. Their SYNC
   // watchdog allows three cycles (a 15 Hz loop syncs every 67 ms).
   Joints q0;
