@@ -12,6 +12,7 @@
 #include "force/gain_design.hpp"
 #include "io/calib_file.hpp"
 #include "io/error.hpp"
+#include "mission/band_model.hpp"
 #include "mission/holder_fit.hpp"
 #include "math/pose.hpp"
 #include "vision/grasp_reference.hpp"
@@ -476,36 +477,13 @@ Vec3 DrawMission::modelPoint(Object o, int i) const {
 }
 
 Vec2 DrawMission::bandImage(int k, const Pose& t_b_g) const {
-  // The band round the square pen at the tip mark: the camera sees one or two of its four
-  // faces. The blob's centroid is the mean of the faces' images weighted by their image areas,
-  // which go as n . d / |d|^3 (d from the face to the camera), each face's image about the
-  // image of its centre (that is its area centroid to 0.003 px here). A face seen nearly edge
-  // on is a sliver of partly dark pixels that the blob's threshold leaves out: its weight
-  // fades out as its image narrows below kBandSliverPx + 1 px. On rendered 20 mm bands across
-  // the work area the model meets the tracker's centroid to 0.19 px RMS, 0.36 px at worst
-  // (docs/results/mission.md).
-  const Pose t_b_p = t_b_g * cfg_.pen_in_gripper;
-  const Vec3 camera = rig_.T_c_b(k).inverse().translation();
-  const double hw = 0.5 * cell::kPenWidth_m;
-  const double f_px = rig_.cam[k].K(0, 0);
-  Vec2 sum = Vec2::Zero();
-  double weight = 0.0;
-  for (int f = 0; f < 4; ++f) {
-    const double a = 0.5 * M_PI * f;
-    const Vec3 n_p(std::cos(a), std::sin(a), 0.0);
-    const Vec3 x_b = t_b_p * (hw * n_p + Vec3(0.0, 0.0, cell::kPenTipMarkHeight_m));
-    const Vec3 d = camera - x_b;
-    const double dist = d.norm();
-    const double c = (t_b_p.rotation() * n_p).dot(d) / dist;  // cos of the viewing angle
-    if (c <= 0.0) continue;
-    const double width_px = cell::kPenWidth_m * c * f_px / dist;
-    const double s = std::clamp(width_px - kBandSliverPx, 0.0, 1.0);
-    const double w = c / (dist * dist) * s * s * (3.0 - 2.0 * s);
-    if (w <= 0.0) continue;
-    sum += w * rig_.projectBase(k, x_b);
-    weight += w;
-  }
-  return weight > 0.0 ? Vec2(sum / weight) : rig_.projectBase(k, t_b_g * cfg_.tip_mark_g);
+  // The band's blob, not the pen's axis (mission/band_model): on rendered bands across the work
+  // area the model meets the tracker's centroid to 0.2 px RMS (docs/results/mission.md).
+  BandGeometry band;
+  band.half_width_m = 0.5 * cell::kPenWidth_m;
+  band.height_m = cell::kPenTipMarkHeight_m;
+  band.sliver_px = kBandSliverPx;
+  return mission::bandImage(rig_, k, t_b_g * cfg_.pen_in_gripper, band);
 }
 
 Vec2 DrawMission::modelImage(Object o, int i, int k, const Pose& t_b_g) const {
