@@ -1,4 +1,5 @@
 // The built-in missions. Each is a static object: nothing is allocated to create one.
+#include "calibmission/calibrate_mission.hpp"
 #include "firmware/hold_mission.hpp"
 #include "firmware/mission.hpp"
 #include "mission/draw_mission.hpp"
@@ -9,11 +10,12 @@ namespace vgfc::firmware {
 namespace {
 HoldMission g_hold;
 mission::DrawMission g_draw;  // 1.3 MB of image buffers and tracks, static
+calibmission::CalibrateMission g_calibrate;  // its image buffers are allocated by init()
 struct Entry {
   const char* name;
   Mission* mission;
 };
-const Entry kMissions[] = {{"draw", &g_draw}, {"hold", &g_hold}};
+const Entry kMissions[] = {{"draw", &g_draw}, {"calibrate", &g_calibrate}, {"hold", &g_hold}};
 }  // namespace
 
 Mission* findMission(const char* name) {
@@ -24,6 +26,6 @@ Mission* findMission(const char* name) {
 
 // The thesis experiment is the default (DESIGN 7.2).
 const char* defaultMissionName() { return "draw"; }
-const char* missionNames() { return "draw, hold"; }
+const char* missionNames() { return "draw, calibrate, hold"; }
 
 }  // namespace vgfc::firmware
