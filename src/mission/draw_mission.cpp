@@ -371,8 +371,7 @@ void DrawMission::accumulateScene(int cam) {
   ++scene_frames_[k];
 }
 
-bool DrawMission::finishScene(std::string* why) {
-  (void)why;
+bool DrawMission::finishScene() {
   for (int k = 0; k < kCameras; ++k) {
     const auto c = static_cast<std::size_t>(k);
     for (int j = 0; j < scene_points_; ++j) {
@@ -646,9 +645,8 @@ bool DrawMission::markFromImages(const StereoFeatures& y, Vec3* mark_b) const {
   return true;
 }
 
-void DrawMission::startJointMove(const Joints& goal, double t_s) {
+void DrawMission::startJointMove(const Joints& goal) {
   joint_move_.plan(q_cmd_, goal, limits_, cfg_.joint_speed_fraction);
-  (void)t_s;
 }
 
 bool DrawMission::planReady(Joints* q_ready) const {
@@ -687,7 +685,7 @@ void DrawMission::beginPhase(DrawPhase p, double t_s) {
         machine_.fail(t_s, "the park pose is out of the arm's reach");
         return;
       }
-      startJointMove(q_park, t_s);
+      startJointMove(q_park);
       enterStage(Stage::kPark, t_s);
       return;
     }
@@ -779,8 +777,7 @@ void DrawMission::stepAcquire(const TickInputs& in) {
         if (image_new_[static_cast<std::size_t>(k)] && scene_frames_[static_cast<std::size_t>(k)] < cfg_.scene_frames)
           accumulateScene(k);
       if (scene_frames_[0] < cfg_.scene_frames || scene_frames_[1] < cfg_.scene_frames) return;
-      std::string why;
-      if (!finishScene(&why)) {
+      if (!finishScene()) {
         machine_.abort(t, stop_note_);
         return;
       }
@@ -789,7 +786,7 @@ void DrawMission::stepAcquire(const TickInputs& in) {
         machine_.abort(t, "no pose above the holder shows the gripper's dots to both cameras");
         return;
       }
-      startJointMove(q_ready, t);
+      startJointMove(q_ready);
       enterStage(Stage::kReady, t);
       return;
     }

@@ -205,7 +205,7 @@ class DrawMission : public firmware::Mission {
   bool findBlobs(int cam, BlobList* list);
   bool acquireScene();
   void accumulateScene(int cam);
-  bool finishScene(std::string* why);
+  bool finishScene();
   bool acquireByPrediction(Object o);
   bool tracksOk(Object o) const;
   bool reacquire(Object o);
@@ -214,7 +214,7 @@ class DrawMission : public firmware::Mission {
 
   // Motion.
   static constexpr int kMaxRefusals = 25;  // trajectory steps refused in a row before giving up
-  void startJointMove(const Joints& goal, double t_s);
+  void startJointMove(const Joints& goal);
   bool planReady(Joints* q_ready) const;
   bool followScrew(const Vec6& screw, Vec6* used);
   Vec3 tipKinematic() const;

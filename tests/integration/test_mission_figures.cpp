@@ -11,6 +11,8 @@ TEST(DrawMission, SixDotsAndPenFarAndRotated) {
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/six_dots.json", seed);
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/pen_far_rotated.json", seed);
   runAll(&runs);
+  printWorst("six_dots", runs, 0, 5);
+  printWorst("pen_far_rotated", runs, 5, 10);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const bool six = i < 5;
     printRun(six ? "six_dots" : "pen_far_rotated", runs[i]);

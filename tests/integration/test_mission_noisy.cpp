@@ -9,6 +9,7 @@ TEST(DrawMission, NoisyCellWithinTwiceTheBounds) {
   std::vector<MissionRun> runs;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/noisy.json", seed);
   runAll(&runs);
+  printWorst("noisy", runs, 0, 5);
   for (const MissionRun& r : runs) {
     printRun("noisy", r);
     expectCompleted(r, Bounds{}.scaled(2.0), "noisy");

@@ -12,6 +12,8 @@ TEST(DrawMission, FifteenHertzAndTiltedBoard) {
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/thesis_15hz.json", seed);
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/tilted_8deg.json", seed);
   runAll(&runs);
+  printWorst("15hz", runs, 0, 5);
+  printWorst("tilted_8deg", runs, 5, 10);
   Bounds thesis;  // the thesis' numbers where it gives them, else the default cell's
   thesis.grasp_mm = 3.0;
   thesis.grasp_deg = 5.0;

@@ -177,6 +177,33 @@ inline void printRun(const char* label, const MissionRun& r) {
       num(s, "plane.offset_err_mm"), num(s, "plane.converged_s"), num(s, "sim_time_s"), num(s, "loop.tick_p99_us"));
 }
 
+// The worst of each measure over the runs (the scene's row in docs/results/mission.md).
+inline void printWorst(const char* label, const std::vector<MissionRun>& runs, std::size_t from, std::size_t to) {
+  double g = 0, yaw = 0, img = 0, rms = 0, over = 0, lost = 0, line = 0, line_max = 0, dot = 0, slope = 0, offset = 0;
+  int done = 0;
+  auto worse = [](double* w, double v) {
+    if (std::isfinite(v)) *w = std::max(*w, std::abs(v));
+  };
+  for (std::size_t i = from; i < to && i < runs.size(); ++i) {
+    const nlohmann::json& s = runs[i].summary;
+    done += runs[i].exit_code == 0 ? 1 : 0;
+    for (int a = 0; a < 3; ++a) worse(&g, num(s, "grasp.pos_err_mm", a));
+    worse(&yaw, num(s, "grasp.yaw_err_deg"));
+    worse(&img, num(s, "grasp.image_err_px"));
+    worse(&rms, num(s, "draw.force_rms_err_n"));
+    worse(&over, num(s, "draw.force_max_overshoot_n"));
+    worse(&lost, num(s, "draw.contact_lost_s"));
+    worse(&line, num(s, "draw.line_rms_dev_mm"));
+    worse(&line_max, num(s, "draw.line_max_dev_mm"));
+    worse(&dot, num(s, "draw.dot_max_err_mm"));
+    worse(&slope, num(s, "plane.slope_err_deg"));
+    worse(&offset, num(s, "plane.offset_err_mm"));
+  }
+  std::printf("[mission] %s worst of %zu: completed %d; grasp %.2f mm %.2f deg %.2f px; force rms %.3f N, overshoot "
+              "%.3f N, lost %.3f s; line rms %.2f max %.2f mm, dots %.2f mm; plane %.3f deg %.2f mm\n",
+              label, to - from, done, g, yaw, img, rms, over, lost, line, line_max, dot, slope, offset);
+}
+
 inline void expectCompleted(const MissionRun& r, const Bounds& b, const char* label) {
   SCOPED_TRACE(std::string(label) + " seed " + std::to_string(r.seed) + " in " + r.dir);
   ASSERT_EQ(r.exit_code, 0) << r.log.substr(r.log.size() > 2000 ? r.log.size() - 2000 : 0);

@@ -14,6 +14,7 @@ TEST(DrawMission, ThesisCellOnSeedsOneToFive) {
   std::vector<MissionRun> runs;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) runs.emplace_back("tests/scenes/thesis.json", seed);
   runAll(&runs);
+  printWorst("thesis", runs, 0, 5);
   for (const MissionRun& r : runs) {
     printRun("thesis", r);
     expectCompleted(r, Bounds{}, "thesis");
