@@ -12,6 +12,7 @@
 #include "force/gain_design.hpp"
 #include "io/calib_file.hpp"
 #include "io/error.hpp"
+#include "mission/band_model.hpp"
 #include "mission/holder_fit.hpp"
 #include "math/pose.hpp"
 #include "vision/grasp_reference.hpp"
@@ -370,8 +371,7 @@ void DrawMission::accumulateScene(int cam) {
   ++scene_frames_[k];
 }
 
-bool DrawMission::finishScene(std::string* why) {
-  (void)why;
+bool DrawMission::finishScene() {
   for (int k = 0; k < kCameras; ++k) {
     const auto c = static_cast<std::size_t>(k);
     for (int j = 0; j < scene_points_; ++j) {
@@ -476,36 +476,13 @@ Vec3 DrawMission::modelPoint(Object o, int i) const {
 }
 
 Vec2 DrawMission::bandImage(int k, const Pose& t_b_g) const {
-  // The band round the square pen at the tip mark: the camera sees one or two of its four
-  // faces. The blob's centroid is the mean of the faces' images weighted by their image areas,
-  // which go as n . d / |d|^3 (d from the face to the camera), each face's image about the
-  // image of its centre (that is its area centroid to 0.003 px here). A face seen nearly edge
-  // on is a sliver of partly dark pixels that the blob's threshold leaves out: its weight
-  // fades out as its image narrows below kBandSliverPx + 1 px. On rendered 20 mm bands across
-  // the work area the model meets the tracker's centroid to 0.19 px RMS, 0.36 px at worst
-  // (docs/results/mission.md).
-  const Pose t_b_p = t_b_g * cfg_.pen_in_gripper;
-  const Vec3 camera = rig_.T_c_b(k).inverse().translation();
-  const double hw = 0.5 * cell::kPenWidth_m;
-  const double f_px = rig_.cam[k].K(0, 0);
-  Vec2 sum = Vec2::Zero();
-  double weight = 0.0;
-  for (int f = 0; f < 4; ++f) {
-    const double a = 0.5 * M_PI * f;
-    const Vec3 n_p(std::cos(a), std::sin(a), 0.0);
-    const Vec3 x_b = t_b_p * (hw * n_p + Vec3(0.0, 0.0, cell::kPenTipMarkHeight_m));
-    const Vec3 d = camera - x_b;
-    const double dist = d.norm();
-    const double c = (t_b_p.rotation() * n_p).dot(d) / dist;  // cos of the viewing angle
-    if (c <= 0.0) continue;
-    const double width_px = cell::kPenWidth_m * c * f_px / dist;
-    const double s = std::clamp(width_px - kBandSliverPx, 0.0, 1.0);
-    const double w = c / (dist * dist) * s * s * (3.0 - 2.0 * s);
-    if (w <= 0.0) continue;
-    sum += w * rig_.projectBase(k, x_b);
-    weight += w;
-  }
-  return weight > 0.0 ? Vec2(sum / weight) : rig_.projectBase(k, t_b_g * cfg_.tip_mark_g);
+  // The band's blob, not the pen's axis (mission/band_model): on rendered bands across the work
+  // area the model meets the tracker's centroid to 0.2 px RMS (docs/results/mission.md).
+  BandGeometry band;
+  band.half_width_m = 0.5 * cell::kPenWidth_m;
+  band.height_m = cell::kPenTipMarkHeight_m;
+  band.sliver_px = kBandSliverPx;
+  return mission::bandImage(rig_, k, t_b_g * cfg_.pen_in_gripper, band);
 }
 
 Vec2 DrawMission::modelImage(Object o, int i, int k, const Pose& t_b_g) const {
@@ -668,9 +645,8 @@ bool DrawMission::markFromImages(const StereoFeatures& y, Vec3* mark_b) const {
   return true;
 }
 
-void DrawMission::startJointMove(const Joints& goal, double t_s) {
+void DrawMission::startJointMove(const Joints& goal) {
   joint_move_.plan(q_cmd_, goal, limits_, cfg_.joint_speed_fraction);
-  (void)t_s;
 }
 
 bool DrawMission::planReady(Joints* q_ready) const {
@@ -709,7 +685,7 @@ void DrawMission::beginPhase(DrawPhase p, double t_s) {
         machine_.fail(t_s, "the park pose is out of the arm's reach");
         return;
       }
-      startJointMove(q_park, t_s);
+      startJointMove(q_park);
       enterStage(Stage::kPark, t_s);
       return;
     }
@@ -801,8 +777,7 @@ void DrawMission::stepAcquire(const TickInputs& in) {
         if (image_new_[static_cast<std::size_t>(k)] && scene_frames_[static_cast<std::size_t>(k)] < cfg_.scene_frames)
           accumulateScene(k);
       if (scene_frames_[0] < cfg_.scene_frames || scene_frames_[1] < cfg_.scene_frames) return;
-      std::string why;
-      if (!finishScene(&why)) {
+      if (!finishScene()) {
         machine_.abort(t, stop_note_);
         return;
       }
@@ -811,7 +786,7 @@ void DrawMission::stepAcquire(const TickInputs& in) {
         machine_.abort(t, "no pose above the holder shows the gripper's dots to both cameras");
         return;
       }
-      startJointMove(q_ready, t);
+      startJointMove(q_ready);
       enterStage(Stage::kReady, t);
       return;
     }
