@@ -29,8 +29,16 @@ bool FakeJr3Device::readFilter(int channel, Jr3Raw* raw) {
   last_channel_ = channel;
   raw->error_word = error_word_;
   for (int i = 0; i < 6; ++i) {
+    const double v = value_[channel][i] - offset_[i];
+    if (!std::isfinite(v)) {
+      // No valid value from the sensor head: the card's DSP says so with its watchdog bit,
+      // the data word is meaningless (zero here).
+      raw->counts[static_cast<std::size_t>(i)] = 0;
+      raw->error_word = static_cast<std::uint16_t>(raw->error_word | kJr3WatchDog);
+      continue;
+    }
     bool clipped = false;
-    raw->counts[static_cast<std::size_t>(i)] = jr3Counts(value_[channel][i] - offset_[i], cal_.fullScale(i), &clipped);
+    raw->counts[static_cast<std::size_t>(i)] = jr3Counts(v, cal_.fullScale(i), &clipped);
     if (clipped) raw->error_word = static_cast<std::uint16_t>(raw->error_word | (1u << i));
   }
   return true;

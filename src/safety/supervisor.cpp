@@ -161,6 +161,11 @@ void Supervisor::checkForce(const SupervisorInputs& in) {
   switch (in.force_status) {
     case hal::ForceStatus::kOk: {
       last_wrench_ns_ = in.now_ns;
+      // Not a number is a broken sample, not a large force: a stop, not the e-stop.
+      if (!w.force_n.allFinite() || !w.torque_nm.allFinite()) {
+        latch(FaultKind::kForceSensor, in, 0.0, 0.0, -1, "force sample is not a number");
+        break;
+      }
       if (w.saturated_mask != 0) {
         latch(FaultKind::kForceSaturated, in, static_cast<double>(w.saturated_mask), 0.0, -1,
               "force sensor saturated (axes 0x%02x): the load is unknown", w.saturated_mask);

@@ -49,7 +49,7 @@ TEST(DrawMission, FaultsWhileDrawing) {
   const std::vector<Case> cases = {
       {"occlusion", R"({"kind": "camera_occlusion", "camera": 1, "from_s": 22.0, "to_s": 22.5, "rect_px": [120, 110, 170, 150]})", 0, {}},
       {"force_spike", R"({"kind": "force_spike", "from_s": 22.0, "to_s": 22.02, "force_n": [0, 0, 90]})", 4, {"force_limit"}},
-      {"wrench_nan", R"({"kind": "wrench_nan", "from_s": 22.0, "to_s": 22.1})", 4, {"force_saturated", "force_sensor"}},
+      {"wrench_nan", R"({"kind": "wrench_nan", "from_s": 22.0, "to_s": 22.1})", 1, {"force_sensor"}},
       {"drive_fault", R"({"kind": "drive_fault", "t_s": 22.0, "joint": 3, "emcy_code": 8976})", 1, {"drive_emergency", "drive_fault"}},
       {"heartbeat", R"({"kind": "heartbeat_lost", "t_s": 22.0, "joint": 2})", 1, {"heartbeat_lost"}},
       {"can_frames", R"({"kind": "can_lost_frames", "t_s": 22.0, "count": 21})", 1, {"drive_feedback_lost", "bus_error"}},

@@ -161,7 +161,7 @@ TEST(SimBinary, FaultScenesEndTheRunWithTheirFault) {
     int code;
   } cases[] = {{"fault_heartbeat", "heartbeat_lost", 1},      {"fault_drive", "drive_emergency", 1},
                {"fault_can_frames", "drive_feedback_lost", 1}, {"fault_force_spike", "force_limit", 4},
-               {"fault_wrench_nan", "force_saturated", 4}};
+               {"fault_wrench_nan", "force_sensor", 1}};
   for (const auto& c : cases) {
     const std::string dir = tempDir();
     const Outcome r = vgfc(std::string("--scene tests/scenes/") + c.scene + ".json --out " + dir + " --quiet --mission hold --param MIS_HOLD_S=3");

@@ -187,6 +187,22 @@ TEST_F(SupervisorTest, ForceBeyondTheLimitTripsTheEStop) {
   EXPECT_TRUE(sup.mask() & bit(FaultKind::kCommandNotFinite));
 }
 
+TEST_F(SupervisorTest, NanWrenchIsASensorFaultNotAForceLimit) {
+  // A non-finite sample fails every comparison: it must not pass for a large force (e-stop)
+  // nor for a small one (no fault).
+  wrench.force_n = Vec3(0, std::nan(""), -3);
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kForceSensor);
+  EXPECT_EQ(sup.cause().severity, Severity::kStop);
+  EXPECT_FALSE(sup.mask() & bit(FaultKind::kForceLimit));
+  sup.reset();
+  sup.arm(in.now_ns);
+  wrench.force_n = Vec3(1, 2, -3);
+  wrench.torque_nm = Vec3(INFINITY, 0, 0);
+  EXPECT_EQ(sup.check(in), Action::kStopSmooth);
+  EXPECT_EQ(sup.cause().kind, FaultKind::kForceSensor);
+}
+
 TEST_F(SupervisorTest, StopFaultEscalatesToEStop) {
   q[1] = std::nan("");
   EXPECT_EQ(sup.check(in), Action::kStopSmooth);

@@ -5,7 +5,7 @@
 //   drive_fault      the drive's EMCY and statusword at the master -> drive_emergency, stop
 //   can_lost_frames  SYNCs that never reach the drives: no TPDOs   -> drive_feedback_lost, stop
 //   force_spike      JR3 counts beyond the force limit             -> force_limit, e-stop
-//   wrench_nan       counts the JR3 cannot represent: saturation   -> force_saturated, e-stop
+//   wrench_nan       no valid value: the JR3's watchdog error bit   -> force_sensor, stop
 //   camera_drop      no frame from the camera                      -> camera_watchdog, stop
 #include <gtest/gtest.h>
 
@@ -14,6 +14,7 @@
 
 #include "firmware/exit_codes.hpp"
 #include "firmware/firmware.hpp"
+#include "hal/jr3/jr3_decode.hpp"
 #include "unit/test_sim_harness.hpp"
 
 namespace vgfc {
@@ -142,8 +143,8 @@ TEST(SimFaults, ForceSpikeAsJr3CountsBeyondTheLimit) {
   EXPECT_LT(o.t_s, 1.52);
 }
 
-TEST(SimFaults, NanWrenchAsSaturatedJr3Counts) {
-  // Through the decoder alone: every axis saturated, the counts zero.
+TEST(SimFaults, NanWrenchAsTheJr3sWatchdogBit) {
+  // Through the decoder alone: the card's watchdog bit, zero counts, nothing saturated.
   sim::CellScene s = sim::defaultScene();
   sim::FaultSpec f;
   f.kind = sim::FaultKind::kWrenchNan;
@@ -153,16 +154,19 @@ TEST(SimFaults, NanWrenchAsSaturatedJr3Counts) {
   test::SimHarness h;
   ASSERT_TRUE(h.init(s));
   h.run(0.12);
-  EXPECT_EQ(h.wrench.saturated_mask, 0x3f);
+  EXPECT_EQ(h.force_status, hal::ForceStatus::kSensorError);
+  EXPECT_NE(h.wrench.error_word & hal::kJr3WatchDog, 0);
+  EXPECT_EQ(h.wrench.saturated_mask, 0);
   EXPECT_TRUE(h.wrench.force_n.allFinite());
   h.run(0.1);
-  EXPECT_EQ(h.wrench.saturated_mask, 0);
-  // And in the loop.
+  EXPECT_EQ(h.force_status, hal::ForceStatus::kOk);
+  EXPECT_EQ(h.wrench.error_word, 0);
+  // And in the loop: a stop (the sample is broken, not a large force), within one tick.
   f.from_s = 1.5;
   f.to_s = 1.6;
   const Outcome o = runWith(f);
-  EXPECT_EQ(o.code, firmware::kExitEStop);
-  EXPECT_EQ(o.kind, safety::FaultKind::kForceSaturated);
+  EXPECT_EQ(o.code, firmware::kExitFailed);
+  EXPECT_EQ(o.kind, safety::FaultKind::kForceSensor);
   EXPECT_LT(o.t_s, 1.5 + 0.005);
 }
 
