@@ -119,6 +119,11 @@ void summarize(nlohmann::json* summary) {
   } else {
     std::fprintf(stderr, "vgfc: warning: %s\n", error.c_str());
   }
+  if (sim::writeTrueForce(cell, g_prepared.out_dir + "/true_force.csv", &error)) {
+    (*summary)["true_force"] = "true_force.csv";
+  } else {
+    std::fprintf(stderr, "vgfc: warning: %s\n", error.c_str());
+  }
 }
 
 }  // namespace

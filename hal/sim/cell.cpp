@@ -24,6 +24,7 @@ constexpr std::uint8_t kInkTexel = 141;  // 0.85 * 141 / 255 = 0.47: a red or bl
 constexpr double kInkStep_m = 0.00025;
 constexpr double kTraceStep_m = 0.0005;
 constexpr std::size_t kTraceCapacity = 1 << 16;
+constexpr std::size_t kForceTraceCapacity = 1 << 18;  // 524 s at 2 ms
 // The fingers: 12 x 8 x 32 mm, from the body down to 2 mm below the tool centre point; closed
 // they touch the pen's sides, open they stand 30 mm off the axis.
 const Vec3 kFingerSize(0.012, 0.008, 0.032);
@@ -67,6 +68,7 @@ SimCell::SimCell(const CellScene& scene, const ArmConfig& arm, const Joints& q0_
   T_b_p_ = penInHolder(scene_, T_b_o_);
   fault_done_.assign(scene_.faults.size(), 0);
   truth_.trace.resize(kTraceCapacity);
+  truth_.force_trace.resize(kForceTraceCapacity);
   sensor_.noise_sigma = scene_.pixel_noise;
   buildScene();
   for (int k = 0; k < 2; ++k) {
@@ -199,6 +201,7 @@ void SimCell::setPhase(const char* phase) {
   phase_ = phase != nullptr ? phase : "";
   const bool drawing = std::strcmp(phase_, "draw") == 0;
   const double t = hal::toSeconds(t_ns_);
+  if (truth_.first_tick_s < 0.0) truth_.first_tick_s = t;
   if (drawing && !drawing_ && truth_.draw_start_s < 0.0) truth_.draw_start_s = t;
   if (!drawing && drawing_) truth_.draw_end_s = t;
   drawing_ = drawing;
@@ -347,6 +350,15 @@ void SimCell::substep(double t_s, double h) {
     truth_.draw_f2_dt += f * f * h;
     truth_.draw_f_max = std::max(truth_.draw_f_max, f);
     if (!in_contact_) truth_.draw_lost_s += h;
+  }
+  if (truth_.first_tick_s >= 0.0 && ++force_trace_phase_ >= TruthLog::kForceTraceStep) {
+    force_trace_phase_ = 0;
+    if (truth_.force_count < truth_.force_trace.size()) {
+      truth_.force_trace[truth_.force_count++] = {static_cast<float>(t_s - truth_.first_tick_s),
+                                                  static_cast<float>(contactForce())};
+    } else {
+      truth_.force_full = true;
+    }
   }
 
   // The load on the JR3 (sensor frame s = the flange, axes parallel to g): the contact at the

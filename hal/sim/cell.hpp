@@ -98,6 +98,17 @@ struct TruthLog {
   std::vector<Vec2> trace;    // capacity reserved at init
   std::size_t trace_count = 0;
   bool trace_full = false;
+  // The true contact force over the whole run, every kForceTraceStep substeps (2 ms), in the
+  // firmware's clock: t_s from the loop's first tick (the first setPhase call).
+  struct ForceSample {
+    float t_s;
+    float force_n;
+  };
+  static constexpr int kForceTraceStep = 16;
+  std::vector<ForceSample> force_trace;  // capacity reserved at init
+  std::size_t force_count = 0;
+  bool force_full = false;
+  double first_tick_s = -1.0;            // sim time of the loop's first tick
 };
 
 class SimCell : public hal::World {
@@ -189,6 +200,7 @@ class SimCell : public hal::World {
   Vec2 last_stamp_uv_ = Vec2::Zero();
   bool stamped_ = false;
   Vec2 last_trace_xy_ = Vec2::Zero();
+  int force_trace_phase_ = 0;
   std::array<std::unique_ptr<Renderer>, 2> renderers_;
   std::array<std::uint64_t, 2> next_frame_{};   // index of each camera's next capture
   std::array<hal::TimeNs, 2> period_ns_{};

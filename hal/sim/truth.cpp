@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
 
 #include "cell/thesis_cell.hpp"
+#include "io/file.hpp"
 #include "io/pgm.hpp"
 
 namespace vgfc::sim {
@@ -117,6 +119,25 @@ void summarizeTruth(const SimCell& cell, json* summary) {
   } else {
     plane["slope_err_deg"] = nullptr;
     plane["offset_err_mm"] = nullptr;
+  }
+}
+
+bool writeTrueForce(const SimCell& cell, const std::string& path, std::string* error) {
+  const TruthLog& log = cell.truth();
+  std::string csv = "t_s,true_force_n\n";
+  csv.reserve(csv.size() + 24 * log.force_count);
+  char row[64];
+  for (std::size_t i = 0; i < log.force_count; ++i) {
+    const TruthLog::ForceSample& s = log.force_trace[i];
+    const int n = std::snprintf(row, sizeof row, "%.3f,%.4f\n", s.t_s, s.force_n);
+    csv.append(row, static_cast<std::size_t>(n));
+  }
+  try {
+    io::writeFileAtomic(path, csv);
+    return true;
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
   }
 }
 

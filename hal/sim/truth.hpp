@@ -29,4 +29,9 @@ void summarizeTruth(const SimCell& cell, nlohmann::json* summary);
 // Returns false with a message when it cannot be written.
 bool writeBoardImage(const SimCell& cell, const std::string& path, std::string* error);
 
+// The true contact force of (2.46) over the run as CSV, "t_s,true_force_n", every 2 ms in the
+// telemetry's clock (Figure 3.14 draws it beside the measured force), written atomically.
+// Returns false with a message when it cannot be written.
+bool writeTrueForce(const SimCell& cell, const std::string& path, std::string* error);
+
 }  // namespace vgfc::sim

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <fcntl.h>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <signal.h>
 #include <spawn.h>
@@ -110,6 +111,24 @@ inline void runAll(std::vector<MissionRun>* runs, int parallel = 2, double timeo
 }
 
 // A number at a key path ("draw.force_rms_err_n"), NaN when absent or null.
+// A numeric CSV with a header line, as columns by name (empty when the file cannot be read).
+inline std::map<std::string, std::vector<double>> readCsv(const std::string& path) {
+  std::map<std::string, std::vector<double>> columns;
+  std::ifstream f(path);
+  std::string line;
+  if (!std::getline(f, line)) return columns;
+  std::vector<std::string> names;
+  std::stringstream header(line);
+  for (std::string name; std::getline(header, name, ',');) names.push_back(name);
+  while (std::getline(f, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    for (std::size_t i = 0; i < names.size() && std::getline(row, cell, ','); ++i)
+      columns[names[i]].push_back(std::strtod(cell.c_str(), nullptr));
+  }
+  return columns;
+}
+
 inline double num(const nlohmann::json& j, const std::string& path) {
   const nlohmann::json* v = &j;
   std::size_t from = 0;

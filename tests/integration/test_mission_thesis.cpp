@@ -22,3 +22,45 @@ TEST(DrawMission, ThesisCellOnSeedsOneToFive) {
     EXPECT_EQ(r.summary["mission_draw"]["dot_order"].size(), 4u);
   }
 }
+
+// The simulator's true-force trace (true_force.csv, Figure 3.14) sits in the telemetry's clock:
+// over the ticks the telemetry marks as the draw phase its samples give the RMS error and the
+// overshoot that the simulator integrated over the same phase substep by substep.
+TEST(DrawMission, TrueForceTraceAgreesWithTheSummary) {
+  ASSERT_EQ(access(kFirmware.c_str(), X_OK), 0) << kFirmware << " is not built (make all)";
+  std::vector<MissionRun> runs = {{"tests/scenes/thesis.json", 2}};
+  runAll(&runs);
+  const MissionRun& r = runs[0];
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  EXPECT_EQ(r.summary["true_force"].get<std::string>(), "true_force.csv");
+  const auto tm = readCsv(r.dir + "/telemetry.csv");
+  const auto tf = readCsv(r.dir + "/true_force.csv");
+  ASSERT_FALSE(tm.at("mission_phase").empty());
+  ASSERT_GT(tf.at("t_s").size(), 1000u);
+  constexpr double kDraw = 5;  // mission::DrawPhase::kDraw
+  double t0 = -1, t1 = -1;
+  for (std::size_t i = 0; i < tm.at("t_s").size(); ++i) {
+    if (tm.at("mission_phase")[i] != kDraw) continue;
+    if (t0 < 0) t0 = tm.at("t_s")[i];
+    t1 = tm.at("t_s")[i];
+  }
+  ASSERT_GT(t1, t0 + 5.0);
+  const double f_ref = num(r.summary, "draw.force_ref_n");
+  double sq = 0, peak = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < tf.at("t_s").size(); ++i) {
+    const double t = tf.at("t_s")[i], f = tf.at("true_force_n")[i];
+    if (t < t0 || t > t1) continue;
+    sq += (f - f_ref) * (f - f_ref);
+    peak = std::max(peak, f);
+    ++n;
+  }
+  ASSERT_GT(n, 1000u);
+  const double rms = std::sqrt(sq / static_cast<double>(n));
+  std::printf("[mission] true-force trace over the draw phase %.2f-%.2f s: RMS error %.4f N (summary %.4f), overshoot "
+              "%.4f N (summary %.4f)\n",
+              t0, t1, rms, num(r.summary, "draw.force_rms_err_n"), peak - f_ref,
+              num(r.summary, "draw.force_max_overshoot_n"));
+  EXPECT_NEAR(rms, num(r.summary, "draw.force_rms_err_n"), 0.03 * rms + 0.003);
+  EXPECT_NEAR(peak - f_ref, num(r.summary, "draw.force_max_overshoot_n"), 0.02);
+}
