@@ -6,7 +6,7 @@
 // The geometry is approximate: ABB publishes no DH table for the IRB 2000. The defaults are
 // the MRcore teaching model of the arm (d1 = 0.78, a2 = 0.71, a3 = 0.125, d4 = 0.85, flange
 // 0.15 m past the wrist centre), extended by a tool offset for the JR3 and the gripper; see
-// docs/robot.md and ../shared/reference/hardware.md 1.1.
+// docs/robot.md.
 //
 // Zero pose and signs (docs/robot.md): at q = 0 the upper arm is vertical, the forearm and the
 // tool axis point along base x. Joint 1 turns about base z (counter-clockwise seen from above);
