@@ -45,14 +45,15 @@ CLANGXX := clang++
 WARN := -Wall -Wextra -Wpedantic -Wshadow -Werror -Wno-maybe-uninitialized
 SYSINC := -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
 CPPFLAGS_ALL := -Isrc -I. $(SYSINC)
-CXXFLAGS_ALL := -std=c++20 -O2 -g -fno-omit-frame-pointer $(WARN) -MMD -MP
+# Line tables and function names (-g1): enough for a backtrace, perf and a sanitizer's report, at
+# about half the compile time of full debug information over Eigen's templates. `make DEBUG=-g`
+# (after `make clean`) for a debugger's view of variables.
+DEBUG ?= -g1
+CXXFLAGS_ALL := -std=c++20 -O2 $(DEBUG) -fno-omit-frame-pointer $(WARN) -MMD -MP
 # EIGEN_RUNTIME_NO_MALLOC lets a test forbid Eigen allocations in a scope; it costs nothing unless
 # a scope does. VGFC_TEST_BUILD (tests only) turns the process-wide allocation counter on.
 OBJ_FLAGS := -DEIGEN_RUNTIME_NO_MALLOC
 TEST_FLAGS := -DVGFC_TEST_BUILD -DEIGEN_RUNTIME_NO_MALLOC
-# The tests' own objects carry line tables only (-g1: enough for a failure's backtrace, and a
-# fifth less compile time than full debug information).
-TEST_CXXFLAGS := $(filter-out -g,$(CXXFLAGS_ALL)) -g1
 
 OPENCV_LIBS := -lopencv_calib3d -lopencv_imgproc -lopencv_imgcodecs -lopencv_core
 LDLIBS_ALL := -lpthread
@@ -135,7 +136,7 @@ build/tools/vgfc-%: $$(call obj,$$(wildcard tools/$$*/*.cpp)) $(CORE_LIB) $(HOST
 build/test/obj/%.o: %.cpp
 	@mkdir -p $(@D)
 	$(call say,CXX-T,$<)
-	$(Q)$(CXX) $(CPPFLAGS_ALL) -Itests $(TEST_FLAGS) $(TEST_CXXFLAGS) -c $< -o $@
+	$(Q)$(CXX) $(CPPFLAGS_ALL) -Itests $(TEST_FLAGS) $(CXXFLAGS_ALL) -c $< -o $@
 
 # The test support code; the controller and the HAL come from the shared libraries.
 $(TEST_LIB): $(call tobj,$(TEST_SUPPORT_SRCS))

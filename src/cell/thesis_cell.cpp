@@ -24,7 +24,7 @@ StereoRig downwardRig(const Camera& k1, const Camera& k2, const Pose& t_c1_c2, c
   r0.col(1) = view.cross(right);
   r0.col(2) = view;
   const Vec3 ray = pixelRay(k1, aim_px);
-  const Mat3 q = Eigen::Quaterniond::FromTwoVectors(ray, Vec3::UnitZ()).toRotationMatrix();
+  const Mat3 q = rotationBetween(ray, Vec3::UnitZ());
   const Mat3 r_b_c1 = r0 * q;  // r_b_c1 * ray = view
   const Pose t_b_c1 = makePose(r_b_c1, aim_b - distance_m * view);
   StereoRig rig;

@@ -12,10 +12,7 @@
 // directions and do not damp.
 #pragma once
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
-#include <algorithm>
-#include <cmath>
+#include <Eigen/Core>
 
 namespace vgfc {
 
@@ -50,91 +47,40 @@ using PinvOf = Eigen::Matrix<typename M::Scalar, M::ColsAtCompileTime, M::RowsAt
                              M::MaxColsAtCompileTime, M::MaxRowsAtCompileTime>;
 
 namespace detail {
-// Applies the rule above to singular values s (descending); returns the inverted ones.
-template <typename S>
-S invertSingularValues(const S& s, const PinvPolicy& policy, PinvReport* report) {
-  const double s_max = s.size() > 0 ? s(0) : 0.0;
-  const double s_min = s.size() > 0 ? s(s.size() - 1) : 0.0;
-  S inv = s;
-  int rank = 0;
-  bool damped = false;
-  for (Eigen::Index i = 0; i < s.size(); ++i) {
-    const double si = s(i);
-    if (!(si > policy.truncation * s_max) || si <= 0.0) {
-      inv(i) = 0.0;
-      continue;
-    }
-    ++rank;
-    if (si < policy.damping_start && policy.max_damping > 0.0) {
-      const double q = si / policy.damping_start;
-      const double l2 = policy.max_damping * policy.max_damping * (1.0 - q * q);
-      inv(i) = si / (si * si + l2);
-      damped = true;
-    } else {
-      inv(i) = 1.0 / si;
-    }
-  }
-  if (report != nullptr) {
-    report->sigma_max = s_max;
-    report->sigma_min = s_min;
-    report->condition = s_min > 0.0 ? s_max / s_min : HUGE_VAL;
-    report->rank = rank;
-    report->damped = damped;
-  }
-  return inv;
-}
-}  // namespace detail
+// A Gram matrix (A^T A or A A^T) of a Jacobian with at most kMaxPinvCols columns: bounded, so
+// one compiled eigen-solver (pinv.cpp) serves every shape and nothing allocates.
+constexpr int kMaxPinvCols = 6;
+using Gram = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxPinvCols, kMaxPinvCols>;
 
-namespace detail {
-// pinv(A) from the symmetric eigen-decomposition of a Gram matrix G = V S^2 V^T, G = A^T A
-// (tall A: pinv = V diag(s+_i / s_i) V^T A^T) or G = A A^T (wide A: pinv = A^T U diag(s+_i / s_i)
-// U^T). An SVD of A costs four times as much and, for Eigen's bounded-dynamic types, many times
-// the compile time; the Gram matrix resolves singular values down to about sqrt(eps) s_max,
+// pinv(A) from the symmetric eigen-decomposition of its Gram matrix G = V S^2 V^T: returns the
+// core V diag(s+_i / s_i) V^T, so that pinv = core A^T for G = A^T A (tall A) and
+// pinv = A^T core for G = A A^T (wide A), s+_i the rule above applied to s_i. An SVD of A costs
+// four times as much at run time and, for Eigen's bounded-dynamic types, minutes of compile
+// time per instance; the Gram matrix resolves singular values down to about sqrt(eps) s_max,
 // hence kMinTruncation.
-template <typename G, typename Gram>
-G gramCore(const Gram& g, const PinvPolicy& policy, PinvReport* report) {
-  const Eigen::SelfAdjointEigenSolver<G> es(g);
-  const Eigen::Index n = g.rows();
-  using Vec = Eigen::Matrix<double, G::RowsAtCompileTime, 1, Eigen::ColMajor, G::MaxRowsAtCompileTime, 1>;
-  Vec s(n);  // descending
-  for (Eigen::Index i = 0; i < n; ++i) s(i) = std::sqrt(std::max(es.eigenvalues()(n - 1 - i), 0.0));
-  PinvPolicy p = policy;
-  p.truncation = std::max(p.truncation, kMinTruncation);
-  const Vec inv = invertSingularValues(s, p, report);
-  Vec scale(n);  // ascending, as the eigenvectors
-  for (Eigen::Index i = 0; i < n; ++i) scale(n - 1 - i) = inv(i) > 0.0 ? inv(i) / s(i) : 0.0;
-  G core = es.eigenvectors() * scale.asDiagonal() * es.eigenvectors().transpose();
-  return core;
-}
+Gram gramCore(const Gram& g, const PinvPolicy& policy, PinvReport* report);
 }  // namespace detail
 
+// pinv(A) for A with a fixed number of columns (at most 6: the servo's Jacobians) and fixed or
+// bounded-dynamic rows. Products are coefficient-wise (lazyProduct): these matrices are small,
+// and Eigen's blocked kernels cost compile time for nothing here.
 template <typename M>
 PinvOf<M> pseudoInverse(const M& a, const PinvPolicy& policy = {}, PinvReport* report = nullptr) {
   constexpr int kCols = M::ColsAtCompileTime;
-  if constexpr (kCols != Eigen::Dynamic) {
-    // Every Jacobian here has a fixed column count: the Gram matrix is at most kCols square.
-    if (a.rows() >= kCols) {
-      using Square = Eigen::Matrix<double, kCols, kCols>;
-      const Square g = a.transpose() * a;
-      PinvOf<M> out = detail::gramCore<Square>(g, policy, report) * a.transpose();
+  static_assert(kCols != Eigen::Dynamic && kCols <= detail::kMaxPinvCols,
+                "pseudoInverse: a fixed column count of at most 6");
+  constexpr bool kMayBeWide = M::RowsAtCompileTime == Eigen::Dynamic || M::RowsAtCompileTime < kCols;
+  if constexpr (kMayBeWide) {
+    if (a.rows() < kCols) {
+      const detail::Gram g = a.lazyProduct(a.transpose());
+      PinvOf<M> out = a.transpose().lazyProduct(detail::gramCore(g, policy, report));
       return out;
     }
-    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kCols, kCols>;
-    const Small g = a * a.transpose();
-    PinvOf<M> out = a.transpose() * detail::gramCore<Small>(g, policy, report);
-    return out;
-  } else {
-    // A dynamic column count: an SVD of A itself, bounded-dynamic in both sizes (never
-    // allocates for bounded types) so that Eigen allows the thin factors.
-    using Plain = Eigen::Matrix<typename M::Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
-                                M::MaxRowsAtCompileTime, M::MaxColsAtCompileTime>;
-    const Eigen::JacobiSVD<Plain> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    PinvPolicy p = policy;
-    p.truncation = std::max(p.truncation, kMinTruncation);
-    const auto inv = detail::invertSingularValues(svd.singularValues(), p, report);
-    PinvOf<M> out = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
-    return out;
   }
+  const detail::Gram g = a.transpose().lazyProduct(a);
+  const Eigen::Matrix<double, kCols, kCols> core = detail::gramCore(g, policy, report);
+  PinvOf<M> out = core.lazyProduct(a.transpose());
+  return out;
 }
 
 }  // namespace vgfc

@@ -36,6 +36,15 @@ Mat3 rotationFromAngleAxis(const Vec3& k) {
   return Mat3::Identity() + a * s + b * s * s;
 }
 
+Mat3 rotationBetween(const Vec3& a, const Vec3& b) {
+  const Vec3 u = a.normalized(), v = b.normalized();
+  const Vec3 c = u.cross(v);
+  const double s = c.norm(), d = u.dot(v);
+  if (s < 1e-12 && d < 0.0) return rotationFromAngleAxis(M_PI * u.unitOrthogonal());
+  if (s < 1e-300) return Mat3::Identity();
+  return rotationFromAngleAxis(std::atan2(s, d) / s * c);
+}
+
 double rotationAngle(const Mat3& r) {
   const double s = vee(r).norm();                 // sin(theta)
   const double c = 0.5 * (r.trace() - 1.0);       // cos(theta)

@@ -13,6 +13,9 @@ Vec3 vee(const Mat3& m);
 
 // Rotation of angle |k| about k / |k| (thesis 2.26-2.27, Rodrigues); a series near k = 0.
 Mat3 rotationFromAngleAxis(const Vec3& k);
+// The smallest rotation taking the direction of a to the direction of b (a, b non-zero); for
+// opposite directions, a half turn about an axis normal to a.
+Mat3 rotationBetween(const Vec3& a, const Vec3& b);
 // The angle-axis vector theta * axis of R, theta in [0, pi]; stable near 0 and near pi
 // (where the axis comes from the symmetric part of R, its sign from the antisymmetric part).
 Vec3 angleAxisFromRotation(const Mat3& r);

@@ -4,8 +4,8 @@
 // robot holds, the mark is found again, the drawing completes within the default bounds); a
 // 90 N force spike trips the e-stop within one tick (exit 4); a drive fault, a lost heartbeat,
 // lost CAN frames and a camera that stops sending stop the robot (exit 1) with the cause in
-// summary.json and on stderr; NaN in the wrench stops it too (the JR3 path reports it as a
-// saturated sensor: an e-stop). Every stopped run leaves telemetry.csv complete up to the stop.
+// summary.json and on stderr; NaN in the wrench stops it too (the card's watchdog bit: a sensor
+// fault, exit 1). Every stopped run leaves telemetry.csv complete up to the stop.
 #include <cstdlib>
 
 #include "integration/test_mission_support.hpp"

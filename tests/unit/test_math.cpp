@@ -55,6 +55,27 @@ TEST(Rotation, AngleAxisStableNearZeroAndPi) {
   }
 }
 
+TEST(Rotation, BetweenTwoDirectionsIsTheSmallestRotation) {
+  test::Rng rng(21);
+  for (int i = 0; i < 200; ++i) {
+    Vec3 a = rng.unitVector() * (0.1 + rng.uniform(0, 3));
+    Vec3 b = rng.unitVector();
+    if (i % 4 == 1) b = -a * 2.0 + 1e-14 * rng.unitVector();  // opposite
+    if (i % 4 == 2) b = a + 1e-13 * rng.unitVector();         // the same
+    const Mat3 r = rotationBetween(a, b);
+    EXPECT_LT((r * r.transpose() - Mat3::Identity()).norm(), 1e-14);
+    EXPECT_NEAR(r.determinant(), 1.0, 1e-14);
+    EXPECT_LT((r * a.normalized() - b.normalized()).norm(), 1e-12);
+    // The smallest: its angle is the angle between a and b, its axis normal to both.
+    const double angle = std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+    EXPECT_NEAR(rotationAngle(r), angle, 1e-7);
+    if (angle < 1e-6) continue;  // the same direction: no axis to speak of
+    const Vec3 axis = angleAxisFromRotation(r).normalized();
+    EXPECT_LT(std::abs(axis.dot(a.normalized())), 1e-6);
+    EXPECT_LT(std::abs(axis.dot(b.normalized())), 1e-6);
+  }
+}
+
 TEST(Rotation, SmallAngleSeriesIsContinuous) {
   const Vec3 axis = Vec3(1, 2, -0.5).normalized();
   for (double th : {0.99e-4, 1.01e-4}) {
