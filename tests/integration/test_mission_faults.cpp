@@ -5,7 +5,8 @@
 // 90 N force spike trips the e-stop within one tick (exit 4); a drive fault, a lost heartbeat,
 // lost CAN frames and a camera that stops sending stop the robot (exit 1) with the cause in
 // summary.json and on stderr; NaN in the wrench stops it too (the card's watchdog bit: a sensor
-// fault, exit 1). Every stopped run leaves telemetry.csv complete up to the stop.
+// fault, exit 1); an occlusion that outlasts the hold's timeout (2 s) makes the mission lift
+// the pen and give up (exit 1). Every stopped run leaves telemetry.csv complete up to the stop.
 #include <cstdlib>
 
 #include "integration/test_mission_support.hpp"
@@ -54,6 +55,7 @@ TEST(DrawMission, FaultsWhileDrawing) {
       {"heartbeat", R"({"kind": "heartbeat_lost", "t_s": 22.0, "joint": 2})", 1, {"heartbeat_lost"}},
       {"can_frames", R"({"kind": "can_lost_frames", "t_s": 22.0, "count": 21})", 1, {"drive_feedback_lost", "bus_error"}},
       {"camera_drop", R"({"kind": "camera_drop", "camera": 2, "from_s": 22.0, "to_s": 23.0})", 1, {"camera_watchdog"}},
+      {"occlusion_long", R"({"kind": "camera_occlusion", "camera": 1, "from_s": 22.0, "to_s": 32.0, "rect_px": [120, 110, 170, 150]})", 1, {"mission_failed"}},
   };
   std::vector<MissionRun> runs;
   for (const Case& c : cases) runs.emplace_back(writeScene(d, c.name, c.fault), 1);
@@ -81,6 +83,13 @@ TEST(DrawMission, FaultsWhileDrawing) {
     EXPECT_FALSE(s["ok"].get<bool>());
     const double t_fault = s["fault"]["t_s"].get<double>();
     EXPECT_GE(t_fault, 22.0);
+    if (std::string(c.name) == "occlusion_long") {
+      // The hold times out: the mission lifts the pen off the board, then gives up.
+      const std::string failure = s["mission_draw"]["failure"].get<std::string>();
+      EXPECT_NE(failure.find("not found again"), std::string::npos) << failure;
+      EXPECT_NE(failure.find("retracted"), std::string::npos) << failure;
+      EXPECT_NEAR(s["mission_draw"]["phases"]["draw"]["held_s"].get<double>(), 2.0, 0.05);
+    }
     if (std::string(c.name) == "force_spike") {
       EXPECT_LE(t_fault, 22.0 + 1.0 / 250.0 + 1e-9) << "within one tick";
     }
