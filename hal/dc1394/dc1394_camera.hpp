@@ -1,4 +1,4 @@
-// The real cell's IIDC FireWire cameras (Sony DFW-V300) through libdc1394 v2 (hardware.md 3):
+// The real cell's IIDC FireWire cameras (Sony DFW-V300) through libdc1394 v2 (docs/hardware.md 3):
 // opened by GUID, 320x240 YUV 4:2:2 at 30 fps (other YUV 4:2:2 sizes and rates by the board
 // file), ISO 400, a ring of DMA buffers. grab() polls the ring without blocking, keeps only the
 // newest frame (older ones go straight back to the driver), converts it to Y8 into the

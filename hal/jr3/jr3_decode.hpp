@@ -1,4 +1,4 @@
-// Decoding of JR3 force/torque data as the receiver's DSP delivers it (hardware.md 2.2): six
+// Decoding of JR3 force/torque data as the receiver's DSP delivers it (docs/hardware.md 2.2): six
 // signed 16-bit counts per filter channel (fx fy fz mx my mz), +-16384 counts = the axis' full
 // scale, and the error word (DSP address 0xF1). Kept apart from the device access (jr3_pci,
 // the fake) so that it is tested on its own and runs unchanged in the simulation.
@@ -61,7 +61,7 @@ Jr3Wrench decodeJr3(const Jr3Raw& raw, const Jr3Calibration& cal);
 // int16 range (*clipped says so).
 std::int16_t jr3Counts(double value, double full_scale, bool* clipped);
 
-// Cut-off of filter channel k (0: none, returns the sample rate), hardware.md 2.2: filter1 at
+// Cut-off of filter channel k (0: none, returns the sample rate), docs/hardware.md 2.2: filter1 at
 // 1/16 of the sample rate, each next one at 1/4 of the previous.
 double jr3FilterCutoffHz(int channel, double sample_rate_hz = 8000.0);
 

@@ -1,5 +1,5 @@
 // The JR3 PCI receiver through the jr3pci-linux character driver (/dev/jr3, major 39;
-// hardware.md 2.1). Chosen over comedi's jr3_pci because its ioctls hand over exactly the
+// docs/hardware.md 2.1). Chosen over comedi's jr3_pci because its ioctls hand over exactly the
 // DSP's signed 16-bit filter words that decodeJr3 expects, with no library in between, and
 // because it is what the Lund-era cells ran; the price is that it does not expose the error
 // word (reported as 0: saturation is still seen at the count rail, and a stuck DSP as a failed

@@ -1,4 +1,4 @@
-// Real-time setup on Linux (hardware.md 5): mlockall(MCL_CURRENT | MCL_FUTURE) with a
+// Real-time setup on Linux (docs/hardware.md 5): mlockall(MCL_CURRENT | MCL_FUTURE) with a
 // prefaulted stack, and SCHED_FIFO for the calling thread. Refusals come back as messages
 // naming the call and errno (and whether the kernel is PREEMPT_RT, /sys/kernel/realtime).
 #pragma once

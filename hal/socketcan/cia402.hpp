@@ -1,6 +1,6 @@
 // The CiA 402 drive state machine as the master sees it: the state from the statusword
 // (0x6041), and the controlword (0x6040) that moves a drive one transition towards a goal.
-// Bits and transitions: hardware.md 4.3, docs/can-protocol.md.
+// Bits and transitions: docs/hardware.md 4.3, docs/can-protocol.md.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// The real cell's CAN bus: a Linux SocketCAN raw socket (hardware.md 4.1). Non-blocking, a
+// The real cell's CAN bus: a Linux SocketCAN raw socket (docs/hardware.md 4.1). Non-blocking, a
 // receive filter for the standard-frame CANopen traffic, error frames for the bus state
 // (warning, passive, bus-off, restarted), kernel receive timestamps (SO_TIMESTAMPNS) taken to
 // the monotonic clock. open() fails with a message naming the interface and the reason; on a

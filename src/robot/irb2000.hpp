@@ -6,7 +6,7 @@
 // The geometry is approximate: ABB publishes no DH table for the IRB 2000. The defaults are
 // the MRcore teaching model of the arm (d1 = 0.78, a2 = 0.71, a3 = 0.125, d4 = 0.85, flange
 // 0.15 m past the wrist centre), extended by a tool offset for the JR3 and the gripper; see
-// docs/robot.md.
+// docs/robot.md and docs/hardware.md 1.1.
 //
 // Zero pose and signs (docs/robot.md): at q = 0 the upper arm is vertical, the forearm and the
 // tool axis point along base x. Joint 1 turns about base z (counter-clockwise seen from above);
@@ -55,7 +55,7 @@ struct JointLimits {
   Joints max_speed_rad_s;
 };
 
-// The IRB 2000 limits (MRcore / data sheet, hardware.md 1.1): J1 +-180, J2 +-100, J3 +-60,
+// The IRB 2000 limits (MRcore / data sheet, docs/hardware.md 1.1): J1 +-180, J2 +-100, J3 +-60,
 // J4 +-200, J5 +-120, J6 +-200 deg; speeds 150, 150, 150, 360, 360, 450 deg/s.
 JointLimits irb2000Limits();
 

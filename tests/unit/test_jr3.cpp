@@ -85,7 +85,7 @@ TEST(Jr3Decode, CountsRoundTripAndClipping) {
 }
 
 TEST(Jr3Decode, FilterCutoffs) {
-  // hardware.md 2.2: 500, 125, 31.25, 7.813, 1.953, 0.4883 Hz at 8 kHz.
+  // docs/hardware.md 2.2: 500, 125, 31.25, 7.813, 1.953, 0.4883 Hz at 8 kHz.
   EXPECT_DOUBLE_EQ(jr3FilterCutoffHz(1), 500.0);
   EXPECT_DOUBLE_EQ(jr3FilterCutoffHz(2), 125.0);
   EXPECT_DOUBLE_EQ(jr3FilterCutoffHz(3), 31.25);
