@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "cell/thesis_cell.hpp"
+#include "hal/sim/pen_model.hpp"
 #include "math/pose.hpp"
 #include "math/rotation.hpp"
 
@@ -34,10 +35,6 @@ constexpr double kFingerOpenY = 0.030;
 // The flange and the JR3 above the gripper body.
 const Vec3 kWristCentre_g(0.0, 0.0, -0.160);
 const Vec3 kWristSize(0.090, 0.090, 0.080);
-// The pen: its body above an 8 mm felt tip; a black band 20 mm wide round it at the tip mark
-// (about as tall as it is wide in the images: a compact blob).
-constexpr double kFeltLength_m = 0.008;
-constexpr double kBandHalf_m = 0.010;
 
 Mat3 rotZ(double a) { return rotationFromAngleAxis(Vec3(0, 0, a)); }
 Pose translation(const Vec3& t) { return makePose(Mat3::Identity(), t); }
@@ -142,33 +139,8 @@ void SimCell::buildScene() {
   Texture& face = s.patch(h + static_cast<int>(BoxFace::kNegZ)).texture;  // face axes (-x_o, y_o)
   for (const Vec2& m : cell::holderMarks()) face.addDisc(Vec2(-m.x(), m.y()), cell::kHolderMarkRadius_m, kBlack);
 
-  // The pen: light body, darker felt tip, the black band at the tip mark.
-  pen_body_ = s.addBody(T_b_p_);
-  Texture plastic;
-  plastic.reflectance = 0.8;
-  const double body_len = cell::kPenLength_m - kFeltLength_m;
-  s.addBox(pen_body_, translation(Vec3(0, 0, kFeltLength_m + 0.5 * body_len)),
-           Vec3(cell::kPenWidth_m, cell::kPenWidth_m, body_len), plastic);
-  Texture felt;
-  felt.reflectance = 0.35;
-  s.addBox(pen_body_, translation(Vec3(0, 0, 0.5 * kFeltLength_m)), Vec3(0.006, 0.006, kFeltLength_m), felt);
-  const double hw = 0.5 * cell::kPenWidth_m;
-  for (int f = 0; f < 4; ++f) {
-    // Face normals +x, +y, -x, -y of the pen; patch x along the face, y along z_p.
-    const double a = f * 0.5 * M_PI;
-    const Vec3 n(std::cos(a), std::sin(a), 0.0);
-    Mat3 r;
-    r.col(0) = Vec3(0, 0, 1).cross(n);
-    r.col(1) = Vec3(0, 0, 1);
-    r.col(2) = n;
-    Patch band;
-    band.body = pen_body_;
-    band.T_body_p = makePose(r, n * (hw + 0.0002) + Vec3(0, 0, cell::kPenTipMarkHeight_m));
-    band.min_m = Vec2(-hw - 0.0002, -kBandHalf_m);
-    band.max_m = Vec2(hw + 0.0002, kBandHalf_m);
-    band.texture.reflectance = kBlack;
-    s.addPatch(band);
-  }
+  // The pen (pen_model.hpp).
+  pen_body_ = addPen(&s, T_b_p_);
 
   // The gripper: body with its four dots on the front face (x_g = -35 mm), two fingers, the
   // flange and JR3 above, and the calibration target when mounted.

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "cell/thesis_cell.hpp"
+#include "hal/sim/pen_model.hpp"
 #include "hal/sim/render.hpp"
 #include "math/rotation.hpp"
 #include "mission/band_model.hpp"
@@ -27,8 +28,8 @@ namespace {
 
 Pose translation(const Vec3& t) { return makePose(Mat3::Identity(), t); }
 
-// A pen like the simulated cell's (hal/sim/cell.cpp): light body, felt tip, a black band 20 mm
-// tall round it 25 mm above the tip, over a white board on a grey table, lit as there.
+// The simulated cell's pen (hal/sim/pen_model.hpp) over a white board on a grey table, lit as
+// in the cell.
 struct PenScene {
   sim::Scene scene;
   int pen = -1;
@@ -49,29 +50,7 @@ struct PenScene {
     board.T_body_p = translation(Vec3(1.07, 0.07, 1.19));
     board.texture.reflectance = 0.85;
     scene.addPatch(board);
-    pen = scene.addBody();
-    sim::Texture plastic;
-    plastic.reflectance = 0.8;
-    scene.addBox(pen, translation(Vec3(0, 0, 0.008 + 0.056)), Vec3(0.016, 0.016, 0.112), plastic);
-    sim::Texture felt;
-    felt.reflectance = 0.35;
-    scene.addBox(pen, translation(Vec3(0, 0, 0.004)), Vec3(0.006, 0.006, 0.008), felt);
-    const double hw = 0.5 * cell::kPenWidth_m;
-    for (int f = 0; f < 4; ++f) {
-      const double a = f * 0.5 * M_PI;
-      const Vec3 n(std::cos(a), std::sin(a), 0.0);
-      Mat3 r;
-      r.col(0) = Vec3(0, 0, 1).cross(n);
-      r.col(1) = Vec3(0, 0, 1);
-      r.col(2) = n;
-      sim::Patch band;
-      band.body = pen;
-      band.T_body_p = makePose(r, n * (hw + 0.0002) + Vec3(0, 0, cell::kPenTipMarkHeight_m));
-      band.min_m = Vec2(-hw - 0.0002, -0.010);
-      band.max_m = Vec2(hw + 0.0002, 0.010);
-      band.texture.reflectance = 0.08;
-      scene.addPatch(band);
-    }
+    pen = sim::addPen(&scene, Pose::Identity());
   }
 };
 

@@ -1,0 +1,16 @@
+// The pen as the simulated cameras see it: a light square body above an 8 mm felt tip, and a
+// black band 20 mm wide round it at the tip mark (cell::kPenTipMarkHeight_m), about as tall as
+// it is wide in the images: a compact blob. The cell's scene (cell.cpp) and the band model's
+// test (test_mission_models) render this one pen. Init-time.
+#pragma once
+
+#include "hal/sim/render.hpp"
+#include "math/types.hpp"
+
+namespace vgfc::sim {
+
+// Adds the pen as a body of `scene` at T_b_p (frame p: origin at the tip, z_p to the cap);
+// returns the body's index.
+int addPen(Scene* scene, const Pose& T_b_p);
+
+}  // namespace vgfc::sim
