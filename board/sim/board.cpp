@@ -121,6 +121,10 @@ void summarize(nlohmann::json* summary) {
   }
   if (sim::writeTrueForce(cell, g_prepared.out_dir + "/true_force.csv", &error)) {
     (*summary)["true_force"] = "true_force.csv";
+    const sim::TruthLog& log = cell.truth();
+    if (log.force_full)
+      std::fprintf(stderr, "vgfc: warning: true_force.csv holds the run's first %.0f s only\n",
+                   static_cast<double>(log.force_trace.size()) * sim::TruthLog::kForceTraceStep * sim::SimCell::kSubstep_s);
   } else {
     std::fprintf(stderr, "vgfc: warning: %s\n", error.c_str());
   }

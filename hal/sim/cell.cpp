@@ -37,7 +37,6 @@ const Vec3 kWristCentre_g(0.0, 0.0, -0.160);
 const Vec3 kWristSize(0.090, 0.090, 0.080);
 
 Mat3 rotZ(double a) { return rotationFromAngleAxis(Vec3(0, 0, a)); }
-Pose translation(const Vec3& t) { return makePose(Mat3::Identity(), t); }
 
 double penTipHeightInHolder() { return cell::kTableZ_m + cell::kHolderHeight_m - cell::kPenDepthInHolder_m; }
 
@@ -96,7 +95,7 @@ void SimCell::buildScene() {
 
   // The table top.
   Patch table;
-  table.T_body_p = translation(Vec3(1.05, 0.0, cell::kTableZ_m));
+  table.T_body_p = translationPose(Vec3(1.05, 0.0, cell::kTableZ_m));
   table.min_m = Vec2(-0.65, -0.75);
   table.max_m = Vec2(0.65, 0.75);
   table.texture.reflectance = kTable;
@@ -135,7 +134,7 @@ void SimCell::buildScene() {
   Texture white;
   white.reflectance = 0.8;
   const Vec3 holder_size(cell::kHolderSize_m, cell::kHolderHeight_m, cell::kHolderSize_m);  // o axes
-  const int h = s.addBox(0, T_b_o_ * translation(Vec3(0, 0, 0.5 * cell::kHolderSize_m)), holder_size, white);
+  const int h = s.addBox(0, T_b_o_ * translationPose(Vec3(0, 0, 0.5 * cell::kHolderSize_m)), holder_size, white);
   Texture& face = s.patch(h + static_cast<int>(BoxFace::kNegZ)).texture;  // face axes (-x_o, y_o)
   for (const Vec2& m : cell::holderMarks()) face.addDisc(Vec2(-m.x(), m.y()), cell::kHolderMarkRadius_m, kBlack);
 
@@ -149,17 +148,17 @@ void SimCell::buildScene() {
   metal.reflectance = kWhite;
   const Vec3 box_min = cell::kGripperBoxMin_m, box_max = cell::kGripperBoxMax_m;
   const Vec3 box_c = 0.5 * (box_min + box_max);
-  const int g = s.addBox(gripper_body_, translation(box_c), box_max - box_min, metal);
+  const int g = s.addBox(gripper_body_, translationPose(box_c), box_max - box_min, metal);
   Texture& front = s.patch(g + static_cast<int>(BoxFace::kNegX)).texture;  // face axes (-y_g, z_g)
   for (const Vec3& d : cell::gripperDots())
     front.addDisc(Vec2(-(d.y() - box_c.y()), d.z() - box_c.z()), cell::kDotRadius_m, kBlack);
   Texture finger;
   finger.reflectance = 0.7;
   for (int k = 0; k < 2; ++k)
-    finger_first_[k] = s.addBox(gripper_body_, translation(Vec3(0, (k ? 1 : -1) * kFingerOpenY, kFingerCentreZ)), kFingerSize, finger);
+    finger_first_[k] = s.addBox(gripper_body_, translationPose(Vec3(0, (k ? 1 : -1) * kFingerOpenY, kFingerCentreZ)), kFingerSize, finger);
   Texture wrist;
   wrist.reflectance = 0.75;
-  s.addBox(gripper_body_, translation(kWristCentre_g), kWristSize, wrist);
+  s.addBox(gripper_body_, translationPose(kWristCentre_g), kWristSize, wrist);
   Chessboard cb;
   cb.cols = scene_.target_cols;
   cb.rows = scene_.target_rows;
@@ -218,7 +217,7 @@ void SimCell::updateGripper() {
   for (int k = 0; k < 2; ++k) {
     const Vec3 centre(0, (k ? 1 : -1) * (closed ? kFingerClosedY : kFingerOpenY), kFingerCentreZ);
     for (int f = 0; f < 6; ++f)
-      render_scene_.patch(finger_first_[k] + f).T_body_p = translation(centre) * boxFacePose(static_cast<BoxFace>(f), kFingerSize);
+      render_scene_.patch(finger_first_[k] + f).T_body_p = translationPose(centre) * boxFacePose(static_cast<BoxFace>(f), kFingerSize);
   }
   if (closed) {
     if (pen_state_ == PenState::kInGripper) return;

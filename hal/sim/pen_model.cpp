@@ -16,7 +16,6 @@ constexpr double kPlastic = 0.8;
 constexpr double kFelt = 0.35;
 constexpr double kBand = 0.08;
 
-Pose translation(const Vec3& t) { return makePose(Mat3::Identity(), t); }
 
 }  // namespace
 
@@ -25,11 +24,11 @@ int addPen(Scene* scene, const Pose& T_b_p) {
   Texture plastic;
   plastic.reflectance = kPlastic;
   const double body_len = cell::kPenLength_m - kFeltLength_m;
-  scene->addBox(pen, translation(Vec3(0, 0, kFeltLength_m + 0.5 * body_len)),
+  scene->addBox(pen, translationPose(Vec3(0, 0, kFeltLength_m + 0.5 * body_len)),
                 Vec3(cell::kPenWidth_m, cell::kPenWidth_m, body_len), plastic);
   Texture felt;
   felt.reflectance = kFelt;
-  scene->addBox(pen, translation(Vec3(0, 0, 0.5 * kFeltLength_m)), Vec3(0.006, 0.006, kFeltLength_m), felt);
+  scene->addBox(pen, translationPose(Vec3(0, 0, 0.5 * kFeltLength_m)), Vec3(0.006, 0.006, kFeltLength_m), felt);
   const double hw = 0.5 * cell::kPenWidth_m;
   for (int f = 0; f < 4; ++f) {
     // Face normals +x, +y, -x, -y of the pen; patch x along the face, y along z_p.

@@ -6,6 +6,8 @@
 
 namespace vgfc {
 
+Pose translationPose(const Vec3& t) { return makePose(Mat3::Identity(), t); }
+
 Pose makePose(const Mat3& r, const Vec3& t) {
   Pose p = Pose::Identity();
   p.linear() = r;

@@ -16,6 +16,8 @@
 namespace vgfc {
 
 Pose makePose(const Mat3& r, const Vec3& t);
+// A pure translation by t.
+Pose translationPose(const Vec3& t);
 
 // A 4x4 homogeneous matrix as a Pose, if its rotation block is a rotation to within tol
 // (|R^T R - I| and |det R - 1|) and its last row is (0 0 0 1).

@@ -26,7 +26,6 @@ using namespace vgfc::mission;
 
 namespace {
 
-Pose translation(const Vec3& t) { return makePose(Mat3::Identity(), t); }
 
 // The simulated cell's pen (hal/sim/pen_model.hpp) over a white board on a grey table, lit as
 // in the cell.
@@ -41,13 +40,13 @@ struct PenScene {
     sim::Patch table;
     table.min_m = Vec2(-1, -1);
     table.max_m = Vec2(1, 1);
-    table.T_body_p = translation(Vec3(1.05, 0, 1.15));
+    table.T_body_p = translationPose(Vec3(1.05, 0, 1.15));
     table.texture.reflectance = 0.45;
     scene.addPatch(table);
     sim::Patch board;
     board.min_m = Vec2(-0.2, -0.15);
     board.max_m = Vec2(0.2, 0.15);
-    board.T_body_p = translation(Vec3(1.07, 0.07, 1.19));
+    board.T_body_p = translationPose(Vec3(1.07, 0.07, 1.19));
     board.texture.reflectance = 0.85;
     scene.addPatch(board);
     pen = sim::addPen(&scene, Pose::Identity());
