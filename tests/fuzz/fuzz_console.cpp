@@ -70,25 +70,31 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   c.discardPending();
   // Complete lines only: a partial last line would carry over to the next input.
   std::size_t lines = 0;
+  // A line gets a reply when it holds a command, a byte that is not printable ASCII, or more
+  // than kMaxLine printable characters (blanks count: the console's own measure).
   bool nonempty = false, junk = false;
   int len = 0;
+  const auto answered = [&] { return nonempty || junk || len > console::kMaxLine; };
   for (std::size_t i = 0; i < size; ++i) {
     const std::uint8_t b = data[i];
     if (b == '\n') {
-      if (nonempty || junk) ++lines;
+      if (answered()) ++lines;
       nonempty = junk = false;
       len = 0;
     } else if (b != '\r') {
-      if ((b < 0x20 || b > 0x7E) && b != '\t') junk = true;
-      else if (b != ' ' && b != '\t') nonempty = true;
-      ++len;
+      if ((b < 0x20 || b > 0x7E) && b != '\t') {
+        junk = true;
+      } else {
+        ++len;
+        if (b != ' ' && b != '\t') nonempty = true;
+      }
     }
   }
   c.feed(data, size);
   const unsigned char nl = '\n';
   if (size > 0 && data[size - 1] != '\n') {
     c.feed(&nl, 1);
-    if (nonempty || junk) ++lines;
+    if (answered()) ++lines;
   }
   // One reply per line that held anything (replies may be dropped only if the output is full).
   const int n = replies(c.pending(), c.pendingBytes());

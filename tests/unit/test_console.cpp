@@ -308,6 +308,8 @@ TEST_P(ConsoleTest, JunkLongLinesAndUnknownCommandsChangeNothing) {
   EXPECT_EQ(converse("param set SAFE_FORCE_MAX 5" + std::string(200, ' ') + "0\n"),
             "error: line too long (at most 120 characters)\n");
   EXPECT_EQ(converse(std::string(5000, 'x') + "\n"), "error: line too long (at most 120 characters)\n");
+  // Blanks count: a line of 301 blanks is too long, not empty (a fuzz finding of the harness).
+  EXPECT_EQ(converse(" " + std::string(300, '\t') + "\n"), "error: line too long (at most 120 characters)\n");
   EXPECT_EQ(converse("a b c d e f\n"), "error: too many arguments (try help)\n");
   EXPECT_EQ(converse("status extra\n"), "error: status takes no argument\n");
   EXPECT_TRUE(backend.requests.empty());
