@@ -7,7 +7,6 @@
 // summary.json and on stderr; NaN in the wrench stops it too (the card's watchdog bit: a sensor
 // fault, exit 1); an occlusion that outlasts the hold's timeout (2 s) makes the mission lift
 // the pen and give up (exit 1). Every stopped run leaves telemetry.csv complete up to the stop.
-#include <cstdlib>
 
 #include "integration/test_mission_support.hpp"
 
@@ -20,18 +19,6 @@ std::string writeScene(const std::string& dir, const std::string& name, const st
   std::ofstream f(path);
   f << "{ \"name\": \"" << name << "\", \"faults\": [ " << fault << " ] }\n";
   return path;
-}
-
-// Telemetry rows (the header excluded) and the last row's time.
-void telemetryRows(const std::string& dir, long* rows, double* last_t_s) {
-  std::ifstream f(dir + "/telemetry.csv");
-  std::string line, last;
-  *rows = -1;
-  while (std::getline(f, line)) {
-    ++*rows;
-    if (!line.empty()) last = line;
-  }
-  *last_t_s = std::atof(last.c_str());
 }
 
 }  // namespace
@@ -96,10 +83,9 @@ TEST(DrawMission, FaultsWhileDrawing) {
     // The robot stopped: the mission was stopped in the draw phase (or its retract).
     EXPECT_TRUE(s["mission_draw"]["stopped_by_firmware"].get<bool>());
     // Complete telemetry up to the stop: one row per tick, the last at the end of the run.
-    long rows = 0;
-    double last_t = 0.0;
-    telemetryRows(r.dir, &rows, &last_t);
-    EXPECT_EQ(rows, static_cast<long>(s["loop"]["ticks"].get<std::uint64_t>()));
-    EXPECT_GE(last_t, t_fault);
+    const std::vector<double> t = readCsv(r.dir + "/telemetry.csv")["t_s"];
+    ASSERT_FALSE(t.empty());
+    EXPECT_EQ(t.size(), s["loop"]["ticks"].get<std::uint64_t>());
+    EXPECT_GE(t.back(), t_fault);
   }
 }

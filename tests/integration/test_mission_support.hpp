@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fcntl.h>
 #include <fstream>
 #include <map>
@@ -110,7 +111,6 @@ inline void runAll(std::vector<MissionRun>* runs, int parallel = 2, double timeo
   }
 }
 
-// A number at a key path ("draw.force_rms_err_n"), NaN when absent or null.
 // A numeric CSV with a header line, as columns by name (empty when the file cannot be read).
 inline std::map<std::string, std::vector<double>> readCsv(const std::string& path) {
   std::map<std::string, std::vector<double>> columns;
@@ -129,33 +129,31 @@ inline std::map<std::string, std::vector<double>> readCsv(const std::string& pat
   return columns;
 }
 
-inline double num(const nlohmann::json& j, const std::string& path) {
-  const nlohmann::json* v = &j;
-  std::size_t from = 0;
-  while (from <= path.size()) {
-    const std::size_t dot = path.find('.', from);
-    const std::string key = path.substr(from, dot == std::string::npos ? std::string::npos : dot - from);
-    if (!v->is_object() || !v->contains(key)) return std::nan("");
-    v = &(*v)[key];
-    if (dot == std::string::npos) break;
-    from = dot + 1;
-  }
-  return v->is_number() ? v->get<double>() : std::nan("");
-}
-
-// Element i of the array at a key path, NaN when absent.
-inline double num(const nlohmann::json& j, const std::string& path, int i) {
+// The value at a key path ("draw.force_rms_err_n"), null when a key is absent.
+inline const nlohmann::json* at(const nlohmann::json& j, const std::string& path) {
   const nlohmann::json* v = &j;
   std::size_t from = 0;
   while (true) {
     const std::size_t dot = path.find('.', from);
     const std::string key = path.substr(from, dot == std::string::npos ? std::string::npos : dot - from);
-    if (!v->is_object() || !v->contains(key)) return std::nan("");
+    if (!v->is_object() || !v->contains(key)) return nullptr;
     v = &(*v)[key];
-    if (dot == std::string::npos) break;
+    if (dot == std::string::npos) return v;
     from = dot + 1;
   }
-  if (!v->is_array() || i < 0 || i >= static_cast<int>(v->size()) || !(*v)[static_cast<std::size_t>(i)].is_number())
+}
+
+// A number at a key path, NaN when absent or null.
+inline double num(const nlohmann::json& j, const std::string& path) {
+  const nlohmann::json* v = at(j, path);
+  return v != nullptr && v->is_number() ? v->get<double>() : std::nan("");
+}
+
+// Element i of the array at a key path, NaN when absent.
+inline double num(const nlohmann::json& j, const std::string& path, int i) {
+  const nlohmann::json* v = at(j, path);
+  if (v == nullptr || !v->is_array() || i < 0 || i >= static_cast<int>(v->size()) ||
+      !(*v)[static_cast<std::size_t>(i)].is_number())
     return std::nan("");
   return (*v)[static_cast<std::size_t>(i)].get<double>();
 }
