@@ -7,7 +7,9 @@
 #   make run              install what is missing, build, run the thesis experiment on the sim cell
 #   make bench            build and run build/bench/vgfc-bench (Google Benchmark flags pass via BENCH_ARGS)
 #   make deps             install the Debian packages the project needs
+#   make deb BOARD=irb2000   the cell's Debian package (packaging/deb.mk, docs/deployment.md)
 #   make clean            remove build/
+#   CROSS=aarch64-linux-gnu-   any of these for another architecture (packaging/cross.mk)
 #
 # Boards are discovered from board/*/board.mk: adding a board is adding a folder.
 # Layout of the outputs:
@@ -21,6 +23,12 @@
 # One flavour of objects: the tests link the very objects the cell runs. The firmware keeps
 # its assertions (an assertion failure ends the process, and the drives stop on the lost
 # heartbeat), so there is no separate release build to drift from what was tested.
+
+# A cross build (CROSS=<triplet>-) runs this Makefile again in its own tree: the outer make only
+# hands its goals over (packaging/cross.mk), the inner one swaps the toolchain below.
+ifeq ($(if $(CROSS),$(CROSS_TREE),1),)
+include packaging/cross.mk
+else
 
 BOARD ?= sim
 BOARDS := $(sort $(patsubst board/%/board.mk,%,$(wildcard board/*/board.mk)))
@@ -66,6 +74,9 @@ LDLIBS_ALL := -lpthread
 ARAVIS_CFLAGS := $(patsubst -I%,-isystem %,$(shell pkg-config --cflags aravis-0.8 2>/dev/null))
 ARAVIS_LIBS := $(shell pkg-config --libs aravis-0.8 2>/dev/null)
 CAMERA_LIBS := -ldc1394 $(ARAVIS_LIBS)
+ifneq ($(CROSS),)
+include packaging/cross.mk
+endif
 
 # ---- source sets --------------------------------------------------------------------------
 # The controller library: every module of src/ (missions one level deeper) and hal/common, the
@@ -230,7 +241,7 @@ FUZZ_CONSOLE_SRCS := tests/fuzz/fuzz_console.cpp $(wildcard src/console/*.cpp) s
 FUZZ_FLAGS := -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
               -Wall -Wextra -Wpedantic -Wshadow -Werror
 FUZZ_SECONDS ?= 60
-$(FUZZ_BIN): $(FUZZ_CONSOLE_SRCS) $(wildcard src/console/*.hpp) src/base/params.hpp hal/serial.hpp
+$(FUZZ_BIN): $(FUZZ_CONSOLE_SRCS) $(wildcard src/console/*.hpp src/base/*.hpp) hal/serial.hpp
 	@mkdir -p $(@D)
 	$(call say,FUZZ,$@)
 	$(Q)$(CLANGXX) $(CPPFLAGS_ALL) $(FUZZ_FLAGS) $(FUZZ_CONSOLE_SRCS) -o $@
@@ -241,18 +252,22 @@ fuzz-run: $(FUZZ_BIN)
 
 # ---- the user-facing targets --------------------------------------------------------------
 deps:
-	@tools/install-deps
+	@tools/install-deps $(if $(CROSS),--cross $(CROSS_TRIPLET))
 
 test: deps
 	@tools/check-layers
 	@$(MAKE) --no-print-directory -j$(NPROC) test-build fuzz
-	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests tests/tools/check_layers_selftest tests/fuzz/check_console $(INTEG_BINS) $(SLOW_BINS) $(UNIT_BINS)
+	@$(MAKE) --no-print-directory deb-for-tests
+	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests tests/tools/check_layers_selftest tests/fuzz/check_console $(PACKAGE_TESTS) $(INTEG_BINS) $(SLOW_BINS) $(UNIT_BINS)
 
 # The edit loop: the layer check, then only the fast tier is built (what changed) and run.
+# (With CROSS=..., packaging/cross.mk's check runs that tier under the emulator.)
+ifeq ($(CROSS),)
 check:
 	@tools/check-layers
 	@$(MAKE) --no-print-directory -j$(NPROC) $(UNIT_BINS)
 	@tools/run-tests $(UNIT_BINS)
+endif
 
 test-build: all tests
 	@$(MAKE) --no-print-directory BOARD=irb2000 firmware
@@ -276,4 +291,8 @@ soak: deps
 clean:
 	rm -rf build
 
--include $(shell find build -name '*.d' 2>/dev/null)
+include packaging/version.mk packaging/deb.mk
+
+# build/cross holds the cross trees, whose dependency files name their own objects.
+-include $(shell find build/ -path build/cross -prune -o -name '*.d' -type f -print 2>/dev/null)
+endif

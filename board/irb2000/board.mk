@@ -4,3 +4,5 @@
 BOARD_HAL := posix socketcan jr3 dc1394 aravis cameras
 BOARD_LDLIBS := $(CAMERA_LIBS)
 
+# `make deb BOARD=irb2000` makes this Debian package (packaging/deb.mk).
+BOARD_PACKAGE := vgfc

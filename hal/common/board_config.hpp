@@ -33,6 +33,10 @@ struct JointBusConfig {
   int quick_stop_option = 2;                 // 0x605A: 2 quick-stop ramp, then switch on disabled
   std::array<double, 6> quick_stop_decel_rad_s2 = {6, 6, 6, 12, 12, 12};  // 0x6085
   int mode_timeout_ms = 500;                 // 0x6061 must show mode 8 within this
+  // The interface's set-up by vgfc-can-up before the firmware starts (docs/deployment.md).
+  int bitrate = 1000000;                     // bit/s (docs/can-protocol.md: 1 Mbit/s)
+  int txqueuelen = 64;                       // frames the kernel queues: three of the master's busiest cycles
+  int restart_ms = 100;                      // automatic restart after bus-off (0: none)
   std::array<double, 6> initial_rad{};       // simulated drives: where the arm starts
 };
 
@@ -103,6 +107,8 @@ struct BoardConfig {
   std::string name;
   int rate_hz = 250;
   bool realtime = false;        // lock memory and run the loop SCHED_FIFO
+  bool realtime_required = false;  // a refused real-time request stops the boot (exit 3)
+  std::uint64_t cpu_affinity = 0;  // the loop's CPUs, bit n = CPU n (0: not set)
   double enable_timeout_s = 5.0;
   JointBusConfig joints;
   JointLimits limits;           // radians: the arm's own, narrowed or replaced by the file

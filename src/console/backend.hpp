@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "base/params.hpp"
+#include "base/static_vector.hpp"
 
 namespace vgfc::console {
 
@@ -54,6 +55,8 @@ struct Snapshot {
   double tick_mean_us = 0, tick_max_us = 0, tick_p99_us = 0, jitter_max_us = 0;
   std::uint64_t telemetry_rows = 0, telemetry_dropped = 0;
   std::uint64_t heap_after_seal = 0;
+  // The real-time start-up report (firmware/realtime.hpp), one item per line; "" if none.
+  char realtime[1024] = {};
   // Joints (degrees at the edge, docs/architecture.md).
   double q_deg[6] = {}, qd_deg_s[6] = {}, q_cmd_deg[6] = {};
   // Wrench.
@@ -62,16 +65,14 @@ struct Snapshot {
   std::uint8_t force_saturated = 0;
   int force_filter = 0;
   // Mission report.
-  int feature_count = 0;
-  FeatureEntry features[kMaxFeatures];
+  StaticVector<FeatureEntry, kMaxFeatures> features;
   bool plane_valid = false;
   double plane[3] = {};  // p1, p2, p4 of Z = p1 X + p2 Y + p4
   // The joint bus.
   char can_state[16] = "-";
   std::uint64_t can_rx_dropped = 0, can_tx_refused = 0, can_error_frames = 0;
   // Perf counters.
-  int perf_count = 0;
-  PerfEntry perf[kMaxPerfEntries];
+  StaticVector<PerfEntry, kMaxPerfEntries> perf;
 };
 
 enum class Request : std::uint8_t { kMissionStart, kMissionStop, kEStop, kReset, kPerfReset };

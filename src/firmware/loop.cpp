@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <chrono>
+#include <cstring>
 #include <thread>
 
 #include "base/heap.hpp"
@@ -35,17 +36,30 @@ int Firmware::run() {
   // loop once the loop thread turns real-time.
   loop_running_.store(true);
   service_ = std::thread(&Firmware::serviceMain, this);
-  if (config_.realtime && hal_.platform != nullptr) {
-    const hal::RealtimeResult m = hal_.platform->lockMemory();
-    const hal::RealtimeResult s = hal_.platform->makeThreadRealtime(hal::kPriorityLoop);
-    say("vgfc: %s%s\n", m.granted ? "" : "warning: ", m.message);
-    say("vgfc: %s%s\n", s.granted ? "" : "warning: ", s.message);
+  // The start-up report, on a board that asks for real time or has a platform to report on.
+  if (config_.realtime.enabled || config_.realtime.cpus != 0 || hal_.platform != nullptr) {
+    startRealtime(hal_.platform, config_.realtime, &realtime_);
+    for (const char* line = realtime_.text; *line != '\0';) {
+      const char* end = std::strchr(line, '\n');
+      const int n = end ? static_cast<int>(end - line) : static_cast<int>(std::strlen(line));
+      say("vgfc: %.*s\n", n, line);
+      line += end ? n + 1 : n;
+    }
+    std::snprintf(snap_local_.realtime, sizeof snap_local_.realtime, "%s", realtime_.text);
   }
+  // A board that requires real time and did not get it does not power the drives.
+  const bool refused = realtime_.refused && config_.realtime.required;
 
   hal::Clock& clock = *hal_.clock;
   t0_ns_ = t_ns_ = clock.now();
-  setPhase(Phase::kEnabling);
-  hal_.joints->enable();
+  if (refused) {
+    outcome_ = Outcome::kDevice;
+    message_ = "real time refused and the board file requires it (realtime_required): see the report above";
+    finished_ = true;
+  } else {
+    setPhase(Phase::kEnabling);
+    hal_.joints->enable();
+  }
   enable_start_ns_ = t0_ns_;
   supervisor_.arm(t0_ns_);
   heap_at_seal_ = heap::allocationsAfterSeal();

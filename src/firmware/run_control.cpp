@@ -142,7 +142,7 @@ void Firmware::stopStep() {
 void Firmware::freezeFaultRecords() {
   const int state = fault_report_state_.load(std::memory_order_acquire);
   if (state == 1) return;  // the previous report is still being written
-  fault_record_count_ = last_records_.copyOldestFirst(&fault_records_);
+  last_records_.copyOldestFirst(&fault_records_);
   fault_reported_ = supervisor_.cause();
   fault_report_state_.store(1, std::memory_order_release);
 }
@@ -239,14 +239,7 @@ RequestResult Firmware::handle(Request r) {
       break;
     }
     case Request::kMissionStop:
-      if (phase_ == Phase::kEnabling || phase_ == Phase::kReady || phase_ == Phase::kRunning) {
-        std::snprintf(stop_reason_, sizeof stop_reason_, "mission stopped from the console");
-        event("%s", stop_reason_);
-        if (phase_ == Phase::kEnabling) {
-          stopUnpowered(Outcome::kFailed);
-        } else {
-          beginStop(StopKind::kRamp, Outcome::kFailed);
-        }
+      if (stopMission("mission stopped from the console", Outcome::kFailed)) {
         reply(true, "stopping%s", "");
       } else {
         reply(false, "no mission is running (phase %s)", toString(phase_));
@@ -284,6 +277,18 @@ RequestResult Firmware::handle(Request r) {
       break;
   }
   return res;
+}
+
+bool Firmware::stopMission(const char* reason, Outcome outcome) {
+  if (phase_ != Phase::kEnabling && phase_ != Phase::kReady && phase_ != Phase::kRunning) return false;
+  std::snprintf(stop_reason_, sizeof stop_reason_, "%s", reason);
+  event("%s", stop_reason_);
+  if (phase_ == Phase::kEnabling) {
+    stopUnpowered(outcome);
+  } else {
+    beginStop(StopKind::kRamp, outcome);
+  }
+  return true;
 }
 
 bool Firmware::endOfRun() {

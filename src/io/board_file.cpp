@@ -27,6 +27,20 @@ std::uint64_t parseGuid(const std::string& s, bool* ok) {
   return v;
 }
 
+// A set of CPU numbers 0..63 as a mask (bit n = CPU n); an empty list is refused.
+std::uint64_t readCpus(const Json& x, const JsonWhere& where) {
+  const auto refuse = [&] { where.fail("expected a non-empty array of different CPU numbers in [0, 63], got " + describe(x)); };
+  if (!x.is_array() || x.empty()) refuse();
+  std::uint64_t mask = 0;
+  for (const Json& e : x) {
+    if (!e.is_number_integer() || e.get<long long>() < 0 || e.get<long long>() > 63) refuse();
+    const std::uint64_t bit = std::uint64_t{1} << e.get<long long>();
+    if (mask & bit) refuse();
+    mask |= bit;
+  }
+  return mask;
+}
+
 void readJoints(const JsonObject& r, hal::JointBusConfig* b) {
   r.str("interface", &b->interface);
   r.integers("node_ids", &b->node_ids, 1, 127);
@@ -45,6 +59,9 @@ void readJoints(const JsonObject& r, hal::JointBusConfig* b) {
   r.integer("quick_stop_option", &b->quick_stop_option, 0, 8);
   r.numbers("quick_stop_decel_deg_s2", &b->quick_stop_decel_rad_s2, 1, 100000, kRadPerDeg);
   r.integer("mode_timeout_ms", &b->mode_timeout_ms, 1, 60000);
+  r.integer("bitrate", &b->bitrate, 10000, 1000000);
+  r.integer("txqueuelen", &b->txqueuelen, 1, 10000);
+  r.integer("restart_ms", &b->restart_ms, 0, 60000);
   r.numbers("initial_deg", &b->initial_rad, -720, 720, kRadPerDeg);
   for (std::size_t i = 0; i < 6; ++i)
     for (std::size_t k = 0; k < i; ++k)
@@ -159,11 +176,13 @@ void readGpio(const JsonObject& r, hal::GpioConfig* g, bool estop) {
 
 void readBoard(const Json& j, const JsonWhere& top, hal::BoardConfig* c) {
   const JsonObject o(j, top,
-                     {"name", "rate_hz", "realtime", "enable_timeout_s", "console_serial", "console_baud", "joints", "limits",
+                     {"name", "rate_hz", "realtime", "realtime_required", "cpu_affinity", "enable_timeout_s", "console_serial", "console_baud", "joints", "limits",
                       "force_sensor", "cameras", "gripper", "estop", "params"});
   o.str("name", &c->name);
   o.integer("rate_hz", &c->rate_hz, 1, 1000);
   o.boolean("realtime", &c->realtime);
+  o.boolean("realtime_required", &c->realtime_required);
+  if (o.has("cpu_affinity")) c->cpu_affinity = readCpus(o.at("cpu_affinity"), o.where("cpu_affinity"));
   o.num("enable_timeout_s", &c->enable_timeout_s, 0.1, 60);
   o.str("console_serial", &c->console_serial);
   o.integer("console_baud", &c->console_baud, 9600, 230400);
@@ -173,7 +192,8 @@ void readBoard(const Json& j, const JsonWhere& top, hal::BoardConfig* c) {
                         {"interface", "node_ids", "counts_per_rev", "zero_counts", "j23_coupling", "heartbeat_ms",
                          "heartbeat_timeout_ms", "feedback_timeout_cycles", "sdo_timeout_ms", "master_node_id",
                          "master_heartbeat_ms", "master_heartbeat_timeout_ms", "abort_connection_option",
-                         "quick_stop_option", "quick_stop_decel_deg_s2", "mode_timeout_ms", "initial_deg"}),
+                         "quick_stop_option", "quick_stop_decel_deg_s2", "mode_timeout_ms", "bitrate", "txqueuelen",
+                         "restart_ms", "initial_deg"}),
              &c->joints);
   if (const Json* l = o.child("limits")) readLimits(JsonObject(*l, top / "limits", {"min_deg", "max_deg", "speed_deg_s"}), &c->limits);
   if (const Json* f = o.child("force_sensor")) {

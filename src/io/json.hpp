@@ -52,6 +52,8 @@ const Json& member(const Json& obj, const std::string& key, const JsonWhere& whe
 bool hasMember(const Json& obj, const std::string& key);
 // Unknown keys are errors: every key of obj must be in `allowed`.
 void checkKeys(const Json& obj, std::initializer_list<const char*> allowed, const JsonWhere& where);
+// The same for a list built at run time (allowed[0..count)).
+void checkKeys(const Json& obj, const char* const* allowed, int count, const JsonWhere& where);
 
 double readNumber(const Json& v, const JsonWhere& where);  // finite
 double readNumber(const Json& v, const JsonWhere& where, double lo, double hi);
@@ -71,6 +73,8 @@ Pose readPose(const Json& v, const JsonWhere& where);
 class JsonObject {
  public:
   JsonObject(const Json& j, JsonWhere where, std::initializer_list<const char*> keys);
+  // The same with the keys in an array of `count` (a set built at run time).
+  JsonObject(const Json& j, JsonWhere where, const char* const* keys, int count);
 
   bool has(const char* key) const { return j_.contains(key); }
   const Json& at(const char* key) const { return j_.at(key); }
