@@ -101,6 +101,7 @@ void ForceController::resetPlane(const PlanePrior& prior) {
   plane_.reset(prior);
   plane_resets_seen_ = plane_.automaticResets();
   rows_stiffness_ = 0.0;
+  held_rows_.clear();
   stiffness_.reset(s_.stiffness_n_per_m);
   probed_ = probe_raised_ = false;
   probe_settle_left_ = 0;
@@ -236,30 +237,39 @@ Vec3 ForceController::contactVelocity(const ForceInput& in) {
 void ForceController::updateEstimates(const ForceInput& in) {
   const ForceReading& r = signal_.last();
   const double sigma = std::max(r.noise_sigma_n, s_.detector.sigma_floor_n);
-  // Rows of the spring of (2.46) only where the pen surely presses. The plane takes them only
-  // near F_r: there an error in k_z shifts every row alike (an offset of F_r dk / k^2) instead
-  // of tilting the plane toward the touch-down transient.
-  // With the estimate on, they wait for it (or for the probe's end, if it is still unsure):
-  // rows with a wrong k_z would stay in the plane for its memory time.
+  // Rows of the spring of (2.46) only where the pen surely presses. The plane takes them one by
+  // one only near F_r: there an error in k_z shifts every row alike (an offset of F_r dk / k^2)
+  // instead of tilting the plane toward the touch-down transient.
+  // With the estimate on, the rows of the probe (the pen held on its first dot) wait for it,
+  // summed: rows with a wrong k_z would stay in the plane for its memory time. At the probe's
+  // end their mean enters as one row with the k_z then known: the board's height at the first
+  // dot, which the lines' rows alone would leave as uncertain as the slope across them.
   if (plane_.automaticResets() != plane_resets_seen_) {  // another board: its slope and height
     plane_resets_seen_ = plane_.automaticResets();
     rows_stiffness_ = 0.0;
+    held_rows_.clear();
     stiffness_.forgetBoard();
   }
   if (r.filtered_n > 0.3 * s_.force_ref_n) {
     if (s_.estimate_stiffness) stiffness_.addRow(in.tool_b, r.contact_n, sigma);
     const bool k_known = !s_.estimate_stiffness || stiffness_.usable() || (probed_ && !probing());
-    if (k_known && !probing() &&
-        std::abs(r.filtered_n - s_.force_ref_n) < s_.plane_rows_band * s_.force_ref_n) {
+    if (!k_known || probing()) {
+      held_rows_.add(in.tool_b, r.contact_n, sigma);
+    } else {
       // The estimate keeps learning while the pen draws: rows taken with the k_z of their
       // time would carry offsets F_r / k_z that differ from line to line, a tilt. The rows
-      // already in the plane are moved to the present k_z (at F_r they all move alike, so
+      // already in the plane are moved to the present k_z (near F_r they all move alike, so
       // only the height does), and every row carries the same one.
       const double k = stiffness();
       if (rows_stiffness_ > 0.0 && k != rows_stiffness_)
         plane_.shiftHeight(s_.force_ref_n * (1.0 / k - 1.0 / rows_stiffness_));
       rows_stiffness_ = k;
-      plane_.addContactRow(in.tool_b, r.contact_n, k, sigma);  // (2.50)
+      if (held_rows_.n > 0) {
+        plane_.addHeldContactRows(held_rows_, k);  // (2.50), their mean
+        held_rows_.clear();
+      }
+      if (std::abs(r.filtered_n - s_.force_ref_n) < s_.plane_rows_band * s_.force_ref_n)
+        plane_.addContactRow(in.tool_b, r.contact_n, k, sigma);  // (2.50)
     }
   }
   if (in.vision_valid) plane_.addVisionRow(in.vision_offset_b, s_.vision_noise_m);  // (2.51)

@@ -168,6 +168,7 @@ class ForceController {
   double lag_s_;
   long plane_resets_seen_ = 0;
   double rows_stiffness_ = 0.0;  // the k_z the plane's contact rows carry (0: none yet)
+  HeldContactRows held_rows_;    // the probe's rows, waiting for k_z
   int probe_period_ticks_, probe_max_ticks_, probe_settle_ticks_;
   int probe_tick_ = 0;
   int probe_settle_left_ = 0;

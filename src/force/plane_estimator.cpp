@@ -150,6 +150,26 @@ RowResult PlaneEstimator::addContactRow(const Vec3& tool_b, double force_n, doub
   return update(phi, y, sigma, true);
 }
 
+void HeldContactRows::add(const Vec3& tool_b, double force_n, double force_sigma_n) {
+  if (!tool_b.allFinite() || !std::isfinite(force_n) || !std::isfinite(force_sigma_n)) return;
+  ++n;
+  tool_sum_b += tool_b;
+  force_sum_n += force_n;
+  force_var_sum += force_sigma_n * force_sigma_n;
+}
+
+RowResult PlaneEstimator::addHeldContactRows(const HeldContactRows& rows, double stiffness_n_per_m) {
+  if (rows.n <= 0 || !(stiffness_n_per_m > 0.0)) return RowResult::kSkipped;
+  const double n = static_cast<double>(rows.n);
+  const Vec3 tool = rows.tool_sum_b / n;
+  const Vec3 phi(tool.x() - centre_.x(), tool.y() - centre_.y(), 1.0);
+  const double y = tool.z() + rows.force_sum_n / n / stiffness_n_per_m;
+  // Each row's variance (force noise over k_z, the model error) summed, over n^2: the mean's.
+  const double k2 = stiffness_n_per_m * stiffness_n_per_m;
+  const double variance = (rows.force_var_sum / k2 + n * s_.contact_sigma_m * s_.contact_sigma_m) / (n * n);
+  return update(phi, y, std::sqrt(variance), true);
+}
+
 RowResult PlaneEstimator::addVisionRow(const Vec3& offset_b, double noise_m) {
   if (!offset_b.allFinite() || !std::isfinite(noise_m)) return RowResult::kSkipped;
   const double length = offset_b.norm();

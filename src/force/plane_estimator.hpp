@@ -62,6 +62,21 @@ bool planePriorFromPoints(const Vec3* points_b, int n, double sigma_z_m, PlanePr
 
 enum class RowResult { kUsed, kOutlier, kSkipped };
 
+// (2.50) rows kept as sums until the k_z they need is known (the pen held on its first dot while
+// the stiffness is probed): their mean is itself a (2.50) row, exactly (a row is linear in the
+// tool point and the force), at the mean tool point, with the mean force over the k_z of the
+// time it is taken and the noise of a mean of n rows, the weight of the n rows taken one by one.
+// Rows at one place give the board's height there: beside the rows of the lines that start
+// and end elsewhere, they are what pins the slope across them.
+struct HeldContactRows {
+  long n = 0;
+  Vec3 tool_sum_b = Vec3::Zero();
+  double force_sum_n = 0.0;
+  double force_var_sum = 0.0;  // the rows' force noise variances (N^2)
+  void add(const Vec3& tool_b, double force_n, double force_sigma_n);
+  void clear() { *this = HeldContactRows{}; }
+};
+
 class PlaneEstimator {
  public:
   PlaneEstimator(const PlaneEstimatorSettings& settings, double period_s);
@@ -73,6 +88,9 @@ class PlaneEstimator {
   // the stiffness k_z used and the force noise sigma.
   RowResult addContactRow(const Vec3& tool_b, double force_n, double stiffness_n_per_m,
                           double force_sigma_n);
+  // The mean of held rows (above) as one (2.50) row with the stiffness known now; skipped when
+  // empty.
+  RowResult addHeldContactRows(const HeldContactRows& rows, double stiffness_n_per_m);
   // Every contact row taken so far moved by dz (m) along Z: a new k_z for rows at one force
   // F_r moves them all by F_r d(1/k_z), which moves the plane's height only.
   void shiftHeight(double dz_m) { theta_(2) += dz_m; }

@@ -16,7 +16,7 @@ TEST(DrawMission, UnknownStiffnessAndLag) {
   };
   const Case cases[] = {{"tests/scenes/stiffness_150.json", 150.0, 0.1},
                         {"tests/scenes/stiffness_1200.json", 1200.0, 0.1},
-                        {"tests/scenes/lag_016.json", 400.0, 0.16}};
+                        {"tests/scenes/lag_0.16.json", 400.0, 0.16}};
   std::vector<MissionRun> runs;
   std::vector<const Case*> of;
   for (const Case& c : cases)
@@ -27,7 +27,7 @@ TEST(DrawMission, UnknownStiffnessAndLag) {
   runAll(&runs);
   printWorst("stiffness_150", runs, 0, 2);
   printWorst("stiffness_1200", runs, 2, 4);
-  printWorst("lag_016", runs, 4, 6);
+  printWorst("lag_0.16", runs, 4, 6);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const MissionRun& r = runs[i];
     printRun(of[i]->scene, r);

@@ -392,6 +392,37 @@ TEST(PlaneEstimator, CovarianceStaysWithinItsBounds) {
   EXPECT_NEAR(est.slopeSigma(), s.max_slope_sigma, 1e-6);
 }
 
+TEST(PlaneEstimator, HeldRowsEnterAsTheRowsTakenOneByOne) {
+  // Rows at one tool point (X, Y) with different depths and forces: their mean as one row is
+  // the same estimate and covariance as the rows one by one (the same regressor, n times; the
+  // k_z known only at the end is the one both use), and an empty sum is no row.
+  const BoardPlane board{-0.05, 0.03, 1.05};
+  const PlanePrior prior = planePrior(BoardPlane{0.0, 0.0, 1.0}, Vec2(0.9, 0.0), 0.05, 0.01);
+  PlaneEstimator one_by_one(PlaneEstimatorSettings{}, 0.004), held(PlaneEstimatorSettings{}, 0.004);
+  one_by_one.reset(prior);
+  held.reset(prior);
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<double> noise(-1.0, 1.0);  // within the gate
+  HeldContactRows rows;
+  EXPECT_EQ(held.addHeldContactRows(rows, 400.0), RowResult::kSkipped);
+  const double k = 430.0;
+  for (int i = 0; i < 500; ++i) {
+    const double f = 2.0 + (i % 100 < 50 ? -1.0 : 1.0);  // the probe's square wave
+    const double x = 0.85, y = 0.02;
+    const Vec3 tool(x, y, board.height(x, y) - f / k + 0.0005 * noise(gen));
+    const double measured = f + 0.5 * noise(gen);
+    ASSERT_EQ(one_by_one.addContactRow(tool, measured, k, 0.5), RowResult::kUsed);
+    rows.add(tool, measured, 0.5);
+  }
+  EXPECT_EQ(held.addHeldContactRows(rows, k), RowResult::kUsed);
+  const BoardPlane a = one_by_one.plane(), b = held.plane();
+  EXPECT_NEAR(a.height(0.85, 0.02), b.height(0.85, 0.02), 1e-9);
+  EXPECT_NEAR(a.height(0.85, 0.02), board.height(0.85, 0.02), 4.0 * held.heightSigma(0.85, 0.02));
+  EXPECT_NEAR(a.p1, b.p1, 1e-9);
+  EXPECT_NEAR(a.p2, b.p2, 1e-9);
+  EXPECT_LT((one_by_one.covariance() - held.covariance()).norm(), 1e-9 * one_by_one.covariance().norm());
+}
+
 TEST(PlaneEstimator, VisionRowsNeedSpeedAndFiniteInput) {
   PlaneEstimator est(PlaneEstimatorSettings{}, 0.004);
   EXPECT_EQ(est.addVisionRow(Vec3(0.001, 0.001, 0.0)), RowResult::kSkipped);
@@ -401,8 +432,9 @@ TEST(PlaneEstimator, VisionRowsNeedSpeedAndFiniteInput) {
   EXPECT_EQ(est.addContactRow(Vec3(0.9, 0, 1), 2.0, 0.0, 0.5), RowResult::kSkipped);
 }
 
-// The pen on a tilted board (slope -0.05, 0.03): a touch-down, a probe step and a line of 20 cm
-// at constant force, F = k (h(X, Y) - Z), 0.5 N noise.
+// The pen on a tilted board (slope -0.05, 0.03) as the controller drives it: a touch-down into
+// the low half of the probe (F_r - 50 % for 1 s), its high half (F_r + 50 %, 1 s), 1 s settling
+// at F_r on the dot, then a line of 20 cm at F_r; F = k (h(X, Y) - Z), 0.5 N noise, 250 Hz.
 struct SpringRow {
   Vec3 tool;
   double force;
@@ -411,10 +443,11 @@ std::vector<SpringRow> springRows(double k_true, unsigned seed) {
   Noise noise(seed);
   const BoardPlane board{-0.05, 0.03, 1.05};
   std::vector<SpringRow> rows;
-  for (int i = 0; i < 1500; ++i) {
-    const double x = 0.9 + (i < 250 ? 0.0 : 0.2 * (i - 250) / 1250.0), y = -0.1 + 0.5 * (x - 0.9);
-    double f = 2.0 * std::min(1.0, i / 50.0);           // the touch-down transient
-    if (i >= 50 && i < 175) f = 3.0;                      // the probe
+  for (int i = 0; i < 1750; ++i) {
+    const double x = 0.9 + (i < 750 ? 0.0 : 0.2 * (i - 750) / 1000.0), y = -0.1 + 0.5 * (x - 0.9);
+    double f = 2.0;
+    if (i < 250) f = 1.0 * std::min(1.0, i / 25.0);  // the touch-down into the low half
+    else if (i < 500) f = 3.0;                        // the high half
     const Vec3 tool(x, y, board.height(x, y) - f / k_true);
     rows.push_back({tool, f + noise(0.5)});
   }
@@ -424,12 +457,18 @@ std::vector<SpringRow> springRows(double k_true, unsigned seed) {
 TEST(StiffnessEstimator, UnbiasedOnATiltedBoardOverTheWholeRange) {
   // The same rows by batch least squares (no prior) in the thesis' form F = k (p1 X + p2 Y +
   // p4 - Z), linear in (k, k p1, k p2, k p4): the recursive estimate with its wide prior meets
-  // it, and over 100 noise draws the mean is the truth (the force is the regressand).
+  // it. The rows' own information gives k's sigma, sigma_F sqrt((A^T A)^-1)_kk: the probe is
+  // what makes it small enough to use (below use_below_relative_sigma, with room for the
+  // estimate's own noise in the relative sigma's denominator), and the estimate says so. What
+  // the estimator claims is then tested against 100 noise draws per stiffness: each draw within
+  // 4.5 of its reported sigmas (7e-6 per draw), their mean the truth within 4 sigmas of a mean,
+  // the mean square of the normalised errors 1 within 3.5 of its sigmas (sqrt(2 / 100)).
+  const StiffnessSettings settings;
   for (double k_true : {100.0, 400.0, 3000.0}) {
-    double sum = 0.0, worst_batch = 0.0;
+    double sum = 0.0, sum_z2 = 0.0, worst_batch = 0.0, design_sigma = 0.0;
     const int runs = 100;
     for (int r = 0; r < runs; ++r) {
-      StiffnessEstimator est{StiffnessSettings{}};
+      StiffnessEstimator est{settings};
       est.reset(400.0);
       const std::vector<SpringRow> rows = springRows(k_true, 300 + r);
       est.touchDown(rows.front().tool);
@@ -443,14 +482,28 @@ TEST(StiffnessEstimator, UnbiasedOnATiltedBoardOverTheWholeRange) {
         atb += a * row.force;
       }
       const double k_batch = ata.ldlt().solve(atb)(0);
+      // The line's Y follows its X, so b2 is b1's column again: k's information is that of
+      // (k, b1, c) alone (the same every draw).
+      const int kept[3] = {0, 1, 3};
+      Eigen::Matrix3d info;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) info(i, j) = ata(kept[i], kept[j]);
+      design_sigma = 0.5 * std::sqrt(info.inverse()(0, 0)) / k_true;
+      ASSERT_LT(design_sigma * (1.0 + 5.0 * design_sigma), 0.75 * settings.use_below_relative_sigma) << k_true;
       worst_batch = std::max(worst_batch, std::abs(est.estimate() - k_batch) / k_true);
-      sum += est.estimate();
+      const double sigma = est.relativeSigma() * est.estimate();
+      EXPECT_NEAR(sigma, design_sigma * k_true, 0.02 * design_sigma * k_true) << k_true;  // the prior adds little
       EXPECT_TRUE(est.usable()) << k_true;
-      EXPECT_LT(est.relativeSigma(), 0.05) << k_true;
-      EXPECT_NEAR(est.stiffness(), k_true, 0.1 * k_true);
+      EXPECT_LT(std::abs(est.stiffness() - k_true), 4.5 * sigma) << k_true << " draw " << r;
+      sum += est.estimate();
+      sum_z2 += (est.estimate() - k_true) * (est.estimate() - k_true) / (sigma * sigma);
     }
+    std::printf("[force] k_z %.0f N/m: the probe's rows give a relative sigma of %.2f %% (usable below %.0f %%); over "
+                "%d draws the mean %.1f N/m, the normalised errors' mean square %.2f\n",
+                k_true, 100.0 * design_sigma, 100.0 * settings.use_below_relative_sigma, runs, sum / runs, sum_z2 / runs);
     EXPECT_LT(worst_batch, 0.01) << k_true;  // the prior is worth less than 1 %
-    EXPECT_NEAR(sum / runs, k_true, 0.01 * k_true);
+    EXPECT_NEAR(sum / runs, k_true, 4.0 * design_sigma * k_true / std::sqrt(runs));
+    EXPECT_NEAR(sum_z2 / runs, 1.0, 3.5 * std::sqrt(2.0 / runs)) << k_true;
   }
   StiffnessEstimator fresh{StiffnessSettings{}};
   fresh.reset(350.0);

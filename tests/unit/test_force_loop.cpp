@@ -494,6 +494,43 @@ TEST(ForceLoop, StiffnessIsLearntDuringTheFirstLineAndTheGainFollows) {
   }
 }
 
+TEST(ForceLoop, TheProbesRowsGiveTheHeightAtTheFirstDot) {
+  // With the estimate on, the (2.50) rows of the probe wait for k_z and enter as their mean at
+  // its end: on the first tick after it, the plane's height at the first dot is known to the
+  // noise of a mean of the probe's rows (about 0.5 N / k_z / sqrt(n)), far inside the stereo
+  // prior's 2 mm, and the error is within what the estimates say: the plane's sigma and the one
+  // k_z's sigma gives every row alike, F_r sigma_k / k_z^2 (4 of their sigmas; over the seeds
+  // the errors' RMS within twice theirs).
+  double sum_z2 = 0.0, worst_sigma = 0.0, worst_err = 0.0;
+  const unsigned seeds = 8;
+  for (unsigned seed = 1; seed <= seeds; ++seed) {
+    ForceSettings s;
+    s.estimate_stiffness = true;
+    Drawing d(250.0, kThesisBoard, seed, kThesisDots, 3, s);
+    ASSERT_TRUE(d.acquire()) << seed;
+    const long used = d.loop.controller.planeEstimator().usedRows();
+    const double prior_sigma = d.loop.controller.planeEstimator().heightSigma(kThesisDots[0].x(), kThesisDots[0].y());
+    d.loop.tick();
+    const PlaneEstimator& pe = d.loop.controller.planeEstimator();
+    EXPECT_GE(pe.usedRows(), used + 1) << seed;
+    const double rows_sigma = pe.heightSigma(kThesisDots[0].x(), kThesisDots[0].y());
+    const double k_sigma = kForceRef * d.loop.controller.stiffnessEstimator().relativeSigma() / d.loop.controller.stiffness();
+    const double sigma = std::hypot(rows_sigma, k_sigma);
+    const double err = d.loop.controller.plane().height(kThesisDots[0].x(), kThesisDots[0].y()) - kThesisDots[0].z();
+    EXPECT_GT(prior_sigma, 0.001) << seed;  // nothing of the probe before its end
+    EXPECT_LT(rows_sigma, 0.5 / 400.0 / std::sqrt(250.0)) << seed;  // a mean of at least 1 s of rows
+    EXPECT_LT(std::abs(err), 4.0 * sigma) << seed;
+    sum_z2 += (err / sigma) * (err / sigma);
+    worst_sigma = std::max(worst_sigma, rows_sigma);
+    worst_err = std::max(worst_err, std::abs(err));
+  }
+  const double rms_z = std::sqrt(sum_z2 / seeds);
+  std::printf("[force] the probe's rows at the first dot, seeds 1-8: height error at most %.3f mm, the rows' sigma at "
+              "most %.3f mm (k_z's adds its own), the errors' RMS %.2f sigma\n",
+              1e3 * worst_err, 1e3 * worst_sigma, rms_z);
+  EXPECT_LT(rms_z, 2.0);
+}
+
 TEST(ForceLoop, NoAllocationInAForceStep) {
   // Every phase: tare, approach, contact, drawing, loss and return; only the step is probed.
   const BoardPlane board = kThesisBoard;
