@@ -37,6 +37,14 @@ TEST(DrawMission, UnknownStiffnessAndLag) {
     std::printf("[mission] %s seed %llu: k_z estimated %.0f N/m (true %.0f), T_rob identified %.4f s (true %.2f)\n",
                 of[i]->scene, static_cast<unsigned long long>(r.seed), k, of[i]->stiffness_n_per_m, lag, of[i]->lag_s);
     EXPECT_NEAR(k, of[i]->stiffness_n_per_m, 0.1 * of[i]->stiffness_n_per_m) << of[i]->scene << " seed " << r.seed;
+    // The (2.50) rows' height noise is the force's over k_z: a soft contact's slope is as good
+    // as the estimator says (4 of its sigmas at the end), which at 150 N/m is most of the bound.
+    const nlohmann::json* samples = at(r.summary, "mission_draw.plane_samples");
+    ASSERT_TRUE(samples != nullptr && samples->is_array() && !samples->empty());
+    const double sigma_deg = samples->back().at(4).get<double>();  // slope_sigma_deg at the end
+    std::printf("[mission] %s seed %llu: plane slope error %.3f deg, the estimate's sigma %.3f deg\n", of[i]->scene,
+                static_cast<unsigned long long>(r.seed), num(r.summary, "plane.slope_err_deg"), sigma_deg);
+    EXPECT_LT(num(r.summary, "plane.slope_err_deg"), 4.0 * sigma_deg) << of[i]->scene << " seed " << r.seed;
     EXPECT_NEAR(lag, of[i]->lag_s, 0.2 * of[i]->lag_s) << of[i]->scene << " seed " << r.seed;
     EXPECT_EQ(r.summary["mission_draw"]["robot_lag_identified"], true);
     EXPECT_EQ(r.summary["mission_draw"]["stiffness_estimated"], true);
