@@ -258,7 +258,7 @@ test: deps
 	@tools/check-layers
 	@$(MAKE) --no-print-directory -j$(NPROC) test-build fuzz
 	@$(MAKE) --no-print-directory deb-for-tests
-	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests tests/tools/check_layers_selftest tests/fuzz/check_console $(PACKAGE_TESTS) $(INTEG_BINS) $(SLOW_BINS) $(UNIT_BINS)
+	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests tests/tools/check_layers_selftest tests/tools/check_cross_compare tests/fuzz/check_console $(PACKAGE_TESTS) $(INTEG_BINS) $(SLOW_BINS) $(UNIT_BINS)
 
 # The edit loop: the layer check, then only the fast tier is built (what changed) and run.
 # (With CROSS=..., packaging/cross.mk's check runs that tier under the emulator.)
