@@ -193,9 +193,10 @@ $(TEST_LIB): $(call tobj,$(TEST_SUPPORT_SRCS))
 
 # ViSP's vpDot2 (libvisp-blob-dev), which the real-sequence tests and benchmarks compare the
 # tracker against (tests/support/visp_dot2): built in when its headers are there (make deps
-# installs them), a stub that makes those tests skip otherwise. ViSP 3.5's headers are C++17.
+# installs them), a stub that makes those tests skip otherwise (and in a cross build, whose
+# target has no ViSP). ViSP 3.5's headers are C++17.
 VISP_INC := /usr/include/x86_64-linux-gnu
-ifneq ($(wildcard $(VISP_INC)/visp3/blob/vpDot2.h),)
+ifneq ($(if $(CROSS),,$(wildcard $(VISP_INC)/visp3/blob/vpDot2.h)),)
 VISP_LIBS := -lvisp_blob -lvisp_core
 build/test/obj/tests/support/visp_dot2.o: CXXFLAGS_ALL += -std=c++17 -DVGFC_HAVE_VISP -isystem $(VISP_INC)
 endif

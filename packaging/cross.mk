@@ -45,6 +45,12 @@ CXX := $(strip $(CCACHE) $(CROSS)g++)
 CROSS_LIBDIR := /usr/lib/$(CROSS_TRIPLET)
 cross_soname = $(shell ls $(CROSS_LIBDIR)/lib$(1).so.* 2>/dev/null | grep -E '\.so\.[0-9]+$$' | head -n1)
 OPENCV_LIBS := $(foreach l,calib3d imgproc core,$(call cross_soname,opencv_$(l)))
+# Aravis the same way (its arm64 -dev package would pull a second GLib -dev and upgrade host
+# packages). GLib's headers are the host's: the type sizes and byte order of its glibconfig.h
+# are the same on x86-64 and arm64 (both LP64, little-endian); its va_list copy macro differs,
+# and hal/aravis does not use it.
+ARAVIS_LIBS := $(foreach l,aravis-0.8 gio-2.0 gobject-2.0 glib-2.0,$(call cross_soname,$(l)))
+CAMERA_LIBS := -ldc1394 $(ARAVIS_LIBS)
 export TEST_EMULATOR := qemu-$(CROSS_ARCH)
 # make check CROSS=...: the hardware-free unit tests under the emulator, then the thesis
 # experiment on both architectures and the comparison of their results (tools/cross-compare).
@@ -62,6 +68,9 @@ $(error CROSS=$(CROSS): no $(CROSS)g++; `make deps CROSS=$(CROSS)` installs the 
 endif
 ifneq ($(words $(OPENCV_LIBS)),3)
 $(error CROSS=$(CROSS): the $(CROSS_ARCH) OpenCV libraries are not in $(CROSS_LIBDIR); `make deps CROSS=$(CROSS)` installs them)
+endif
+ifneq ($(words $(ARAVIS_LIBS)),4)
+$(error CROSS=$(CROSS): the $(CROSS_ARCH) Aravis and GLib libraries are not in $(CROSS_LIBDIR); `make deps CROSS=$(CROSS)` installs them)
 endif
 endif
 endif
