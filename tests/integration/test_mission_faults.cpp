@@ -43,7 +43,10 @@ TEST(DrawMission, FaultsWhileDrawing) {
     std::vector<std::string> kinds;  // acceptable fault kinds (empty: no fault)
   };
   const std::vector<Case> cases = {
-      {"occlusion", R"({"kind": "camera_occlusion", "camera": 1, "from_s": 22.0, "to_s": 22.5, "rect_px": [120, 110, 170, 150]})", 0, {}},
+      // While the pen moves along the first line: the draw phase starts at about 20 s with the
+      // contact stiffness probe at the first dot (the arm at rest), then the lines; the
+      // rectangle covers the tip's path in camera 1 from 22 to 29 s (u 125-147, v 105-155 px).
+      {"occlusion", R"({"kind": "camera_occlusion", "camera": 1, "from_s": 24.0, "to_s": 24.5, "rect_px": [110, 95, 175, 165]})", 0, {}},
       {"force_spike", R"({"kind": "force_spike", "from_s": 22.0, "to_s": 22.02, "force_n": [0, 0, 90]})", 4, {"force_limit"}},
       {"wrench_nan", R"({"kind": "wrench_nan", "from_s": 22.0, "to_s": 22.1})", 1, {"force_sensor"}},
       {"drive_fault", R"({"kind": "drive_fault", "t_s": 22.0, "joint": 3, "emcy_code": 8976})", 1, {"drive_emergency", "drive_fault"}},
