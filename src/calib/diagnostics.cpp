@@ -63,17 +63,20 @@ std::string implausibleResult(const SystemObservations& obs, const SystemCalibra
   return "";
 }
 
-std::vector<DistortionTest> unmodelledDistortion(const SystemObservations& obs, const CalibrationRun& run,
-                                                 const CameraModel& model) {
-  std::vector<DistortionTest> out;
+namespace {
+
+// The score test of `next` on each camera's step-1 fit under `model`.
+std::vector<ModelTest> scoreTests(const SystemObservations& obs, const CalibrationRun& run, const CameraModel& model,
+                                  const CameraModel& next) {
+  std::vector<ModelTest> out;
   for (int k = 0; k < obs.cameras; ++k) {
     const CameraCalibration& s1 = run.initial.step1[k];
-    DistortionTest t;
+    ModelTest t;
     t.camera = k;
-    t.model = model.distortion;
-    t.next = nextModel(model.distortion);
+    t.model = model;
+    t.next = next;
     t.rms_px = t.next_rms_px = s1.rms_px;
-    if (t.next != t.model && !s1.T_c_t.empty()) {
+    if (t.tested() && !s1.T_c_t.empty()) {
       SystemObservations one;
       one.mode = RigMode::kCamera;
       one.cameras = 1;
@@ -84,8 +87,7 @@ std::vector<DistortionTest> unmodelledDistortion(const SystemObservations& obs, 
       p.cam[0] = s1.camera;
       p.T_c1_t = s1.T_c_t;
       RigLayout l;
-      l.camera = model;
-      l.camera.distortion = t.next;
+      l.camera = next;
       const RigProblem problem(one, p, l);
       Eigen::MatrixXd a;
       Eigen::VectorXd g;
@@ -98,6 +100,51 @@ std::vector<DistortionTest> unmodelledDistortion(const SystemObservations& obs, 
     out.push_back(t);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<ModelTest> unmodelledDistortion(const SystemObservations& obs, const CalibrationRun& run,
+                                            const CameraModel& model) {
+  CameraModel next = model;
+  next.distortion = nextModel(model.distortion);
+  return scoreTests(obs, run, model, next);
+}
+
+// The reduction of the cost one Gauss-Newton step from `p` predicts under `layout`, and the cost.
+double predictedDrop(const SystemObservations& obs, const SystemParameters& p, const RigLayout& layout, double* cost) {
+  const RigProblem problem(obs, p, layout);
+  Eigen::MatrixXd a;
+  Eigen::VectorXd g;
+  problem.normalEquations(problem.initialVector(), &a, &g, cost);
+  *cost -= problem.priorCost(problem.initialVector());
+  return g.dot(invertNormalMatrix(a) * g);
+}
+
+ModelTest unmodelledSkew(const SystemObservations& obs, const SystemCalibration& cal, const SystemOptions& options) {
+  ModelTest t;
+  t.camera = -1;
+  t.model = options.camera;
+  t.next = options.camera;
+  t.next.skew = true;
+  t.rms_px = t.next_rms_px = cal.rms_px;
+  if (!t.tested() || cal.corners <= 0) return t;
+  SystemOptions o = options;
+  o.robot_error = cal.robot_error;
+  RigLayout without = layoutFor(obs, o);
+  without.cameras_free = true;  // `images` holds the intrinsics: the test frees them in both models
+  RigLayout with = without;
+  with.camera.skew = true;
+  double cost = 0.0, unused = 0.0;
+  const double drop = predictedDrop(obs, cal.params, with, &cost) - predictedDrop(obs, cal.params, without, &unused);
+  const double n = cal.corners;
+  const RigProblem problem(obs, cal.params, without);
+  const double variance = cost / std::max(1, 2 * cal.corners - problem.parameters());  // per coordinate
+  t.rms_px = std::sqrt(cost / n);
+  t.next_rms_px = std::sqrt(std::max(0.0, cost - std::max(0.0, drop)) / n);
+  t.dof = obs.cameras;
+  t.statistic = variance > 0 ? std::max(0.0, drop) / variance : 0.0;
+  return t;
 }
 
 }  // namespace vgfc::calib

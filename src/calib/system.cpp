@@ -279,16 +279,6 @@ double chiSquareQuantile(double dof, double z) {
   return dof * std::pow(1.0 - a + z * std::sqrt(a), 3);
 }
 
-RigLayout layoutFor(const SystemObservations& obs, const SystemOptions& o) {
-  RigLayout l;
-  l.camera = o.camera;
-  l.cameras_free = o.robot_error != RobotErrorModel::kImages || !hasRobot(obs.mode);
-  l.target_scale = o.target_scale && hasRobot(obs.mode);
-  l.first_order = o.robot_error == RobotErrorModel::kFirstOrder && hasRobot(obs.mode);
-  l.gain_prior_rotation_rad = o.first_order_prior_rad;
-  l.gain_prior_translation_m = kGainLeverM * o.first_order_prior_rad;
-  return l;
-}
 
 // Residual statistics, the pose-error covariance and the sandwich covariance at x.
 void fillStatistics(const SystemObservations& obs, const RigProblem& problem, const Eigen::VectorXd& x,
@@ -377,6 +367,17 @@ void fillStatistics(const SystemObservations& obs, const RigProblem& problem, co
 }
 
 }  // namespace
+
+RigLayout layoutFor(const SystemObservations& obs, const SystemOptions& o) {
+  RigLayout l;
+  l.camera = o.camera;
+  l.cameras_free = o.robot_error != RobotErrorModel::kImages || !hasRobot(obs.mode);
+  l.target_scale = o.target_scale && hasRobot(obs.mode);
+  l.first_order = o.robot_error == RobotErrorModel::kFirstOrder && hasRobot(obs.mode);
+  l.gain_prior_rotation_rad = o.first_order_prior_rad;
+  l.gain_prior_translation_m = kGainLeverM * o.first_order_prior_rad;
+  return l;
+}
 
 std::vector<std::string> systemParameterNames(const SystemObservations& obs, const CameraModel& model) {
   SystemParameters p;

@@ -28,6 +28,7 @@
 #include "calib/least_squares.hpp"
 #include "calib/parameters.hpp"
 #include "calib/rig.hpp"
+#include "calib/rig_problem.hpp"
 #include "calib/target.hpp"
 #include "calib/zhang.hpp"
 #include "camera/pinhole.hpp"
@@ -109,6 +110,9 @@ struct SystemCalibration {
 
 // The step-3 parameter vector's names in `obs`'s mode (RigProblem::names).
 std::vector<std::string> systemParameterNames(const SystemObservations& obs, const CameraModel& model);
+
+// The step-3 problem's layout (which parameters are free) under `options`.
+RigLayout layoutFor(const SystemObservations& obs, const SystemOptions& options);
 
 // Steps 1 and 2.
 struct InitialEstimate {

@@ -52,11 +52,13 @@ std::string format(const char* fmt, double a, double b = 0.0) {
   return buf;
 }
 
-// The radial distortion x_d = x_n f(r), f = 1 + k1 r^2 + k2 r^4 + k3 r^6, over the undistorted radii that reach
-// the image's corners (and a quarter beyond): f stays above 0.2 and the undistortion's
-// fixed-point step x_n <- x_d / f(|x_n|) contracts, |r f'(r) / f(r)| <= 0.5 with f' along r:
-// the radial map is monotonic with margin there, which the Newton undistortion of
-// camera/pinhole.cpp needs (the tangential terms p1, p2 are small beside it). "" or why not.
+// The radial distortion x_d = x_n f(r), f = 1 + k1 r^2 + k2 r^4 + k3 r^6, over the undistorted
+// radii that reach the image's corners (and a quarter beyond): f and the slope of the radial
+// map r -> r f(r) stay within 0.2 and 5 of the pinhole's (1), so the map is monotonic with
+// margin there and the Newton undistortion of camera/pinhole.cpp finds the one preimage (the
+// tangential terms p1, p2 are small beside it). A map that rises faster than the pinhole's
+// (k2 > 0 on a wide lens, the KUKA dataset's: slope 1.8 a quarter beyond its corners) is as
+// invertible as one that rises slower; 5 times faster is no lens. "" or why not.
 std::string distortionProblem(const Camera& cam, int width, int height) {
   if (!cam.distorted()) return "";
   const Mat3 kinv = cam.K.inverse();
@@ -71,9 +73,13 @@ std::string distortionProblem(const Camera& cam, int width, int height) {
   double r_reach = -1.0;
   for (int i = 1; i <= steps; ++i) {
     const double r = i * r_step;
-    if (f(r) < 0.2 || std::abs(r * df(r) / f(r)) > 0.5)
+    if (f(r) < 0.2 || f(r) + r * df(r) < 0.2)
       return format("the distortion (k1 %g, k2 %g) folds the image over before its corners: the lens model is not "
                     "invertible there",
+                    cam.k1, cam.k2);
+    if (f(r) > 5.0 || f(r) + r * df(r) > 5.0)
+      return format("the distortion (k1 %g, k2 %g) stretches the image more than 5 times before its corners: no lens "
+                    "does that",
                     cam.k1, cam.k2);
     if (r_reach < 0.0 && r * f(r) >= rd_max) r_reach = r;
     if (r_reach > 0.0 && r >= 1.25 * std::max(r_reach, rd_max)) return "";

@@ -227,6 +227,7 @@ TEST(CalibReal, WithoutDistortionTheToolSaysTheResidualsShowIt) {
   std::printf("--no-distortion: rms %.3f px\n", io::readCalibration(dir + "/calib.json").rms_px);
   const ToolRun d = calibrate(kStereo, dir + "/calib.json");
   EXPECT_EQ(d.log.find("unmodelled distortion"), std::string::npos) << d.log;
+  EXPECT_EQ(d.log.find("unmodelled skew"), std::string::npos) << d.log;  // a real camera's pixels are square
   fs::remove_all(dir);
 }
 
@@ -314,6 +315,21 @@ TEST(CalibReal, EyeInHandOnTheKukaArmPredictsTheOtherHalfBetterThanTsaiWithHones
   EXPECT_LE(chosen.z(w), 3.0) << chosen.names[w];
   EXPECT_LE(exact.z(exact.worst()), 3.0) << exact.names[exact.worst()];
   for (int j = 0; j < chosen.z.size(); ++j) EXPECT_GT(chosen.z(j) + exact.z(j), 0.0) << chosen.names[j] << " has no sigma";
+}
+
+// The tool with its defaults on the KUKA arm writes a calib.json that the firmware's reader
+// takes (the lens, k1 -0.12 and k2 0.06 on a 1920 x 1200 image, is invertible over the image),
+// and finds no skew.
+TEST(CalibReal, TheToolCalibratesTheKukaArmWithItsDefaults) {
+  const std::string dir = tempDir("kuka");
+  const ToolRun r = calibrate(kKuka, dir + "/calib.json");
+  ASSERT_EQ(r.code, 0) << r.log;
+  const io::CalibrationFile c = io::readCalibration(dir + "/calib.json");
+  EXPECT_EQ(c.mode, RigMode::kEyeInHand);
+  EXPECT_LT(c.rms_px, 1.0);
+  EXPECT_EQ(r.log.find("unmodelled"), std::string::npos) << r.log;
+  std::printf("kuka, the tool's defaults: rms %.3f px, held-out %.3f px (%s)\n", c.rms_px, c.holdout_rms_px, toString(c.robot_error));
+  fs::remove_all(dir);
 }
 
 // The same images with robot poses worse than the KUKA's: each reported flange pose turned

@@ -108,6 +108,7 @@ TEST_F(CalibTool, CalibratesTheRenderedRigWithinTheSpecification) {
     EXPECT_LT(d.rotation_rad * kDegPerRad, 0.3);
     EXPECT_LT(c.rms_px, 0.3);
     EXPECT_EQ(c.rig.width, 640);
+    EXPECT_EQ(r.log.find("unmodelled skew"), std::string::npos) << r.log;
     for (int k = 0; k < 2; ++k)
       std::printf("  camera %d: u0 %.2f (truth %.2f, sigma %.2f), v0 %.2f (%.2f, %.2f), k1 %.4f k2 %.4f\n", k + 1, c.rig.cam[k].K(0, 2),
                   truth.cam[k].K(0, 2), c.sigma.cam[k](3), c.rig.cam[k].K(1, 2), truth.cam[k].K(1, 2), c.sigma.cam[k](4), c.rig.cam[k].k1,
@@ -119,6 +120,21 @@ TEST_F(CalibTool, CalibratesTheRenderedRigWithinTheSpecification) {
                 skew ? " (skew, thesis model)" : "", c.rms_px, c.holdout_rms_px, toString(c.robot_error), c.rig.cam[0].K(0, 0),
                 truth.cam[0].K(0, 0), c.rig.cam[0].K(0, 2), truth.cam[0].K(0, 2), d.translation_m * 1e3, d.rotation_rad * kDegPerRad);
   }
+}
+
+// The thesis' skewed cameras with the skew held at 0: the score test names the skew (the
+// principal points and T_c1_b take up the shear otherwise), on stderr and in the report.
+TEST_F(CalibTool, AnUnmodelledSkewIsNamed) {
+  const std::string out = root_ + "/calib_noskew.json", report = root_ + "/report_noskew";
+  const ToolRun r = calibrate(root_ + "/skewed", out, {"--no-distortion", "--report", report.c_str()});
+  ASSERT_EQ(r.code, 0) << r.log;
+  EXPECT_NE(r.log.find("warning: the residuals show an unmodelled skew (a sheared pixel grid): --skew would lower the rms from"),
+            std::string::npos)
+      << r.log;
+  std::ifstream md(report + "/report.md");
+  std::stringstream text;
+  text << md.rdbuf();
+  EXPECT_NE(text.str().find("**(unmodelled skew: the pixel grid is sheared, --skew)**"), std::string::npos) << text.str();
 }
 
 void writeImage(const std::string& path, int w, int h, std::uint8_t grey) {

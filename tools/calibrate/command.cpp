@@ -302,11 +302,17 @@ int runCalibrateCommand(int argc, const char* const* argv, std::ostream& out, st
       return 2;
     }
     std::vector<std::string> notes;
-    const std::vector<DistortionTest> tests = unmodelledDistortion(det.obs, run, args.system.camera);
-    for (const DistortionTest& t : tests)
+    const std::vector<ModelTest> tests = unmodelledDistortion(det.obs, run, args.system.camera);
+    for (const ModelTest& t : tests)
       if (t.significant())
         notes.push_back("camera " + std::to_string(t.camera + 1) + ": the residuals show unmodelled distortion (a radial pattern): " +
-                        "--distortion-model " + toString(t.next) + " would lower its image fit from " + fmt("%.3f px to %.3f px", t.rms_px, t.next_rms_px));
+                        "--distortion-model " + toString(t.next.distortion) +
+                        " would lower its image fit from " + fmt("%.3f px to %.3f px", t.rms_px, t.next_rms_px));
+    const ModelTest skew = unmodelledSkew(det.obs, cal, args.system);
+    if (skew.significant())
+      notes.push_back("the residuals show an unmodelled skew (a sheared pixel grid): --skew would lower the rms from " +
+                      fmt("%.3f px to %.3f px", skew.rms_px, skew.next_rms_px) +
+                      "; with the skew held at 0 the principal points and the transforms take up the shear");
     if (args.system.camera.skew && !args.export_dir.empty())
       notes.push_back("the skew of K is estimated, but OpenCV's and ROS's camera models have none: the exported files drop it");
     if (hasRobot(d.mode) && cal.robot_error == RobotErrorModel::kFirstOrder)
@@ -331,6 +337,7 @@ int runCalibrateCommand(int argc, const char* const* argv, std::ostream& out, st
       in.view_numbers = det.numbers;
       in.images = det.images;
       in.distortion = tests;
+      in.skew = skew;
       in.notes = notes;
       writeReport(args.report, in);
     }

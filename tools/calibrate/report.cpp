@@ -109,11 +109,16 @@ std::string markdown(const ReportInput& in) {
     }
   }
   md += "\n## Distortion\n\n";
-  for (const DistortionTest& t : in.distortion) {
-    md += "- camera " + std::to_string(t.camera + 1) + ": " + toString(t.model) + ", image fit rms " + fmt("%.3f", t.rms_px) + " px";
-    if (t.next != t.model) md += "; with " + std::string(toString(t.next)) + " it would be " + fmt("%.3f", t.next_rms_px) + " px";
+  for (const ModelTest& t : in.distortion) {
+    md += "- camera " + std::to_string(t.camera + 1) + ": " + toString(t.model.distortion) + ", image fit rms " + fmt("%.3f", t.rms_px) + " px";
+    if (t.tested()) md += "; with " + std::string(toString(t.next.distortion)) + " it would be " + fmt("%.3f", t.next_rms_px) + " px";
     md += t.significant() ? " **(unmodelled distortion: the residuals have a radial pattern)**\n" : "\n";
   }
+  md += "\n## Skew\n\n";
+  const ModelTest& t = in.skew;
+  md += t.tested() ? "- skew 0, rms " + fmt("%.3f", t.rms_px) + " px; with the skew estimated it would be " + fmt("%.3f", t.next_rms_px) + " px (score statistic " + fmt("%.0f", t.statistic) + ", " + std::to_string(t.dof) + " dof)"
+                   : std::string("- skew estimated (--skew)");
+  md += t.significant() ? " **(unmodelled skew: the pixel grid is sheared, --skew)**\n" : "\n";
   if (!in.notes.empty()) {
     md += "\n## Warnings\n\n";
     for (const std::string& n : in.notes) md += "- " + n + "\n";
