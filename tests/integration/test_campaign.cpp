@@ -2,7 +2,7 @@
 // campaign's seed 1, each with the arm's joint zeros and links, the pen's length, width and
 // grasp offset, the board's tilt (up to 10 deg in any direction) and greys off the
 // controller's model, on one rig whose lenses (k1 = -0.3 and +0.3) are calibrated as `make run`
-// does (the calibrate mission, vgfc-calibrate --distortion; once, --one-rig, to stay cheap):
+// does (the calibrate mission, vgfc-calibrate --skew; once, --one-rig, to stay cheap):
 // every scene completes within 1.5 x the default bounds, the campaign's rule for each of its
 // scenes (its other rule, 90 % within the bounds themselves, is a rate over the 50; here the
 // count is printed). The contact's stiffness, the robot's lag and the cameras'

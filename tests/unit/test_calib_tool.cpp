@@ -329,6 +329,10 @@ TEST_F(CalibTool, BadCommandLinesAreRefused) {
   const char* rms[] = {"vgfc-calibrate", "x", "-o", "y", "--max-rms", "-1"};
   EXPECT_EQ(runCalibrateCommand(6, rms, log, log), 2);
   EXPECT_NE(log.str().find("--max-rms: expected a positive number of pixels, got '-1'"), std::string::npos);
+  // The old spelling says what replaced it rather than silently dropping the skew it implied.
+  const char* old_flag[] = {"vgfc-calibrate", "x", "-o", "y", "--distortion"};
+  EXPECT_EQ(runCalibrateCommand(5, old_flag, log, log), 2);
+  EXPECT_NE(log.str().find("--distortion: k1, k2 are estimated by default now, and the skew is not: --skew for what"), std::string::npos);
 }
 
 }  // namespace

@@ -104,7 +104,10 @@ bool parseArgs(int argc, const char* const* argv, Args* a, std::string* why) {
     } else if (s == "--no-distortion") {
       no_distortion = true;
     } else if (s == "--distortion") {
-      // The default since k1, k2 are estimated by default; kept for old command lines.
+      // Before k1, k2 were the default, --distortion added them to the thesis' K (with skew).
+      // Accepting it silently would now drop the skew those command lines had.
+      return *why = "--distortion: k1, k2 are estimated by default now, and the skew is not: --skew for what "
+                    "--distortion did (the thesis' K with k1, k2), nothing for k1, k2 without skew", false;
     } else if (s == "--skew") {
       a->system.camera.skew = true;
     } else if (s == "--robot-error") {
