@@ -10,7 +10,8 @@
 // simulator's rig, not the nominal one. All 25 planned poses; two runs at a time (2 cores).
 // vgfc-calibrate runs with the thesis' camera model, as `make run` does: the simulated cameras
 // are the thesis' (K with 1-2 px of skew, no distortion), which the defaults (skew 0, k1 k2)
-// cannot fit (principal points 9 px and T_c1_b 40 mm off, docs/results/calibration.md).
+// cannot fit (principal points 9 px and T_c1_b 40 mm off, docs/results/calibration.md); with
+// the defaults the tool says so (the skew's score test), with the thesis' model it is silent.
 // `make test` builds build/sim/vgfc and build/tools/vgfc-calibrate before it runs this.
 #include <gtest/gtest.h>
 
@@ -246,6 +247,19 @@ TEST_F(CalibrateMission, CalibrationRecoversTheSimulatorsRig) {
     EXPECT_LT(c1c2.translation_m, 0.003);
     EXPECT_LT(c1c2.rotation_rad, 0.2 * kRadPerDeg);
   }
+}
+
+TEST_F(CalibrateMission, TheDefaultsNameTheCellsSkew) {
+  const MissionRun& r = runs_.front();
+  ASSERT_EQ(r.calibrate_exit, 0) << slurp(r.dir + "/calib.err");
+  EXPECT_EQ(slurp(r.dir + "/calib.err").find("unmodelled"), std::string::npos) << slurp(r.dir + "/calib.err");
+  const int code = waitFor(spawn({kCalibrate, r.dir + "/dataset", "-o", r.dir + "/calib_defaults.json"}, r.dir + "/defaults.out",
+                                 r.dir + "/defaults.err"));
+  const std::string log = slurp(r.dir + "/defaults.err");
+  EXPECT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("warning: the residuals show an unmodelled skew (a sheared pixel grid): --skew would lower the rms"),
+            std::string::npos)
+      << log;
 }
 
 }  // namespace
