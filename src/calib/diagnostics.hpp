@@ -31,10 +31,10 @@ struct ModelTest {
   int camera = 0;
   CameraModel model;         // fitted
   CameraModel next;          // tested (== model: nothing above it)
-  double rms_px = 0.0;       // the camera's image fit
+  double rms_px = 0.0;       // the fit tested (a camera's image fit; the final fit for the skew)
   double next_rms_px = 0.0;  // predicted with `next`
-  double statistic = 0.0;    // the score statistic: the cost's predicted drop over the residual variance
-  int dof = 0;               // its degrees of freedom (the terms tested)
+  double statistic = 0.0;    // skew: the cost's predicted drop over the residual variance
+  int dof = 0;               // skew: its degrees of freedom (the terms tested)
   bool tested() const { return next.distortion != model.distortion || next.skew != model.skew; }
   // Distortion: a reduction of more than 10 % and 0.02 px. Skew (one or two terms, which a
   // rigid rig cannot absorb): more than 5 % and a statistic above 20 (chi^2 with 2 degrees of

@@ -5,6 +5,7 @@
 // The images come from the test renderer (calib_render.hpp) until hal/sim/render.hpp lands.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -123,14 +124,24 @@ TEST_F(CalibTool, CalibratesTheRenderedRigWithinTheSpecification) {
 }
 
 // The thesis' skewed cameras with the skew held at 0: the score test names the skew (the
-// principal points and T_c1_b take up the shear otherwise), on stderr and in the report.
+// principal points and T_c1_b take up the shear otherwise), on stderr and in the report, and
+// the rms it predicts is the one the fit with the skew reaches (the same robot error model).
 TEST_F(CalibTool, AnUnmodelledSkewIsNamed) {
   const std::string out = root_ + "/calib_noskew.json", report = root_ + "/report_noskew";
-  const ToolRun r = calibrate(root_ + "/skewed", out, {"--no-distortion", "--report", report.c_str()});
+  const ToolRun r = calibrate(root_ + "/skewed", out, {"--no-distortion", "--robot-error", "exact", "--report", report.c_str()});
   ASSERT_EQ(r.code, 0) << r.log;
-  EXPECT_NE(r.log.find("warning: the residuals show an unmodelled skew (a sheared pixel grid): --skew would lower the rms from"),
-            std::string::npos)
-      << r.log;
+  const std::string says = "warning: the residuals show an unmodelled skew (a sheared pixel grid): --skew would lower the rms from ";
+  const std::size_t at = r.log.find(says);
+  ASSERT_NE(at, std::string::npos) << r.log;
+  double before = 0.0, predicted = 0.0;
+  ASSERT_EQ(std::sscanf(r.log.c_str() + at + says.size(), "%lf px to %lf px", &before, &predicted), 2) << r.log;
+  const ToolRun s = calibrate(root_ + "/skewed", root_ + "/calib_withskew.json", {"--no-distortion", "--robot-error", "exact", "--skew"});
+  ASSERT_EQ(s.code, 0) << s.log;
+  const double refit = io::readCalibration(root_ + "/calib_withskew.json").rms_px;
+  EXPECT_NEAR(before, io::readCalibration(out).rms_px, 1e-3);
+  EXPECT_NEAR(predicted, refit, 0.05 * refit) << r.log;
+  EXPECT_GT(before - refit, 0.05 * before);
+  std::printf("skew held at 0: rms %.4f px, predicted with the skew %.4f px, refitted with it %.4f px\n", before, predicted, refit);
   std::ifstream md(report + "/report.md");
   std::stringstream text;
   text << md.rdbuf();
