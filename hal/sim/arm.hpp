@@ -51,6 +51,9 @@ class SimArm {
   Joints joints() const { return config_.convention.fromDrive(q_drive_) + config_.joint_offset_rad; }
   Joints jointSpeeds() const { return config_.convention.fromDrive(qd_drive_); }
   Pose toolPose() const { return robot_.forward(joints()); }
+  // Where the controller's model puts the tool: the nominal geometry at the encoders' joints
+  // (what its forward kinematics compute from what the drives report, noise aside).
+  Pose modelToolPose() const { return model_.forward(config_.convention.fromDrive(q_drive_)); }
   const Irb2000& robot() const { return robot_; }
   // The drive's set-point in its own radians (what it follows while enabled).
   double setpoint(int joint) const;
@@ -60,6 +63,7 @@ class SimArm {
   ArmConfig config_;
   std::array<hal::FakeCia402Drive*, 6> drives_;
   Irb2000 robot_;
+  Irb2000 model_;  // the nominal geometry: the controller's model
   Joints q_drive_ = Joints::Zero();
   Joints qd_drive_ = Joints::Zero();
   GaussianNoise noise_;

@@ -354,6 +354,13 @@ void SimCell::substep(double t_s, double h) {
     tip_prev_b_ = tip_b;
     in_contact_ = contact_.inContact();
     if (in_contact_) {
+      // The arm's kinematic error (link lengths, joint zeros) moves the contact points the
+      // controller computes off the true board; the plane it estimates is offset by it.
+      const Vec3 model_tip_b = (arm_.modelToolPose() * T_g_p_).translation();
+      const Vec3 true_tip_b = T_b_p_.translation();
+      truth_.model_offset_sum_m += (model_tip_b.z() - scene_.plane.height(model_tip_b)) -
+                                   (true_tip_b.z() - scene_.plane.height(true_tip_b));
+      ++truth_.model_offset_count;
       f_contact_b = contact_.forceOnTool();
       tip_b = contact_.tip();
       stampInk(tip_b);

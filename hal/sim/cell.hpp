@@ -99,6 +99,11 @@ struct TruthLog {
   std::vector<Vec2> trace;    // capacity reserved at init
   std::size_t trace_count = 0;
   bool trace_full = false;
+  // The arm model's error as the board sees it: over the substeps in contact, the sum of how
+  // far the board's plane through the model's tip (the nominal kinematics at the encoders'
+  // joints, with the pen where it truly sits in the gripper) lies above the true one (m).
+  double model_offset_sum_m = 0.0;
+  std::size_t model_offset_count = 0;
   // The true contact force over the whole run, every kForceTraceStep substeps (2 ms), in the
   // firmware's clock: t_s from the loop's first tick (the first setPhase call).
   struct ForceSample {

@@ -129,10 +129,21 @@ void summarizeTruth(const SimCell& cell, json* summary) {
     Vec2 c = Vec2::Zero();
     for (const Vec2& d : scene.dots_xy_m) c += d;
     if (!scene.dots_xy_m.empty()) c /= static_cast<double>(scene.dots_xy_m.size());
-    plane["offset_err_mm"] = std::abs(e.height(c.x(), c.y()) - truth.height(c.x(), c.y())) * 1e3;
+    // The estimate is judged in the frame the controller measures in: its contact points carry
+    // the arm's kinematic error, which no estimate from them can see (nor remove without a
+    // calibration of the arm), so the board it should find is the true one moved by that error.
+    const double arm_offset_m = t.model_offset_count > 0
+                                    ? t.model_offset_sum_m / static_cast<double>(t.model_offset_count)
+                                    : 0.0;
+    const double world_err_m = e.height(c.x(), c.y()) - truth.height(c.x(), c.y());
+    plane["arm_model_offset_mm"] = arm_offset_m * 1e3;
+    plane["offset_world_err_mm"] = std::abs(world_err_m) * 1e3;
+    plane["offset_err_mm"] = std::abs(world_err_m - arm_offset_m) * 1e3;
   } else {
     plane["slope_err_deg"] = nullptr;
     plane["offset_err_mm"] = nullptr;
+    plane["offset_world_err_mm"] = nullptr;
+    plane["arm_model_offset_mm"] = nullptr;
   }
 }
 
