@@ -23,6 +23,7 @@ const char* checkSettings(const OnlineSettings& s) {
   if (!(s.kappa > 1.0)) return "kappa must exceed 1";
   if (!(s.z_miss > 0.0)) return "z_miss must be positive";
   if (!(s.sigma_forget > 0.0 && s.sigma_forget <= 1.0)) return "sigma_forget must be in (0, 1]";
+  if (!(s.persistence >= 1.0)) return "persistence must be at least 1";
   if (s.warmup < 1 || s.warmup > kOnlineWindow) return "warmup must be 1 .. the window";
   if (!(s.lm_lambda >= 0.0)) return "lm_lambda must not be negative";
   return "";
@@ -185,7 +186,9 @@ double OnlineCameraPose::threshold() const { return std::log(1.0 / s_.false_alar
 bool OnlineCameraPose::alarm(double z, double t_s) {
   test_.last_z = z;
   const double m = 2.0 * points_;
-  const double l = 0.5 * m * ((1.0 - 1.0 / s_.kappa) * z - std::log(s_.kappa));
+  // One observation adds at most h / persistence: a lone outlier (a dot half hidden) cannot
+  // fire the test, a moved camera (every observation after it) does within `persistence`.
+  const double l = std::min(0.5 * m * ((1.0 - 1.0 / s_.kappa) * z - std::log(s_.kappa)), threshold() / s_.persistence);
   test_.s = std::max(0.0, test_.s + l);
   if (test_.s <= threshold()) return false;
   ++alarms_;

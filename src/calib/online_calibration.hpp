@@ -36,7 +36,8 @@
 // moved camera scales it. A CUSUM of the log-likelihood ratio of a variance grown by kappa
 // (Page's test for a scale change):
 //   l = (m / 2) [ (1 - 1/kappa) z - ln kappa ],   S = max(0, S + l),  alarm when S > h
-// with h = ln(ARL0): by Lorden's bound the mean number of observations between false alarms is
+// with h = ln(ARL0) and each l capped at h / persistence (one outlier does not fire it, a
+// moved camera fires it after `persistence` observations): by Lorden's bound the mean number of observations between false alarms is
 // at least ARL0 = 1 / false_alarm_rate. An observation whose dots were not found where the
 // estimate puts them (the caller's miss) counts as z = z_miss. On an alarm the window is
 // forgotten, the prior widened to its initial sigmas around the current estimate, and the
@@ -69,8 +70,9 @@ struct OnlineSettings {
   double false_alarm_rate = 1e-6;  // per observation: h = ln(1 / rate)
   double kappa = 4.0;              // the variance ratio the CUSUM is tuned to detect
   double z_miss = 25.0;            // z of an observation whose points were not found
+  double persistence = 3.0;        // observations in a row a change needs at least to fire
   double sigma_forget = 0.02;      // the weight of one observation in the sigma^2 mean
-  double min_sigma_px = 0.03;      // floor of the estimated residual sigma
+  double min_sigma_px = 0.1;       // floor of the estimated residual sigma (see below)
   int warmup = 10;                 // observations before the test runs (sigma^2 is learnt)
   double lm_lambda = 1e-6;         // Levenberg-Marquardt damping, relative to the diagonal
 };

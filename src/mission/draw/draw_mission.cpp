@@ -45,6 +45,7 @@ bool DrawMission::initWith(const MissionContext& context, const StereoRig& rig, 
   }
   cfg_ = config;
   rig_ = rig;
+  start_rig_ = rig;
   arm_.configure(context.robot, *context.limits);
   if (!params_.attach(context.params)) {
     *error = "draw mission: the parameter table refused its parameters (FORCE_REF_N ...)";
@@ -73,6 +74,7 @@ bool DrawMission::initWith(const MissionContext& context, const StereoRig& rig, 
     }
   }
   tracks_.configure(cfg_.dot_tracking, cfg_.band_tracking);
+  online_.configure(rig_, tool_.gripperDots(), cfg_.dot_tracking.blob, false);
   machine_.configure(cfg_.limits);
   out_dir_ = context.out_dir;
   if (!records_.acquire_view.init(rig_.width, rig_.height)) {
@@ -91,6 +93,8 @@ DrawContext DrawMission::context(double t_s) {
 
 void DrawMission::start(const TickInputs& in) {
   t_s_ = in.t_s;
+  rig_ = start_rig_;
+  online_.start();
   arm_.start(in.joints->q_rad, in.dt_s);
   contact_.start(cfg_, params_.get(kForceRef), in.dt_s);
   PhaseLimits limits = cfg_.limits;
@@ -158,9 +162,11 @@ void DrawMission::syncPhase(double t_s) {
 void DrawMission::step(const TickInputs& in, MissionOutput* out) {
   t_s_ = in.t_s;
   arm_.sense(in.joints->q_rad, in.dt_s);
+  online_.sense(in.t_s, arm_.pose());
   view_.points = 0;
   view_.screw.setZero();
   frames_.take(in);
+  online_.process(frames_, &rig_);  // the gripper's dots in every frame: the rig on line
   tracks_.process(frames_);
   // A timed-out acquisition says what it was still looking for.
   machine_.tick(in.t_s, machine_.phase() == DrawPhase::kAcquire ? records_.note.text : nullptr);

@@ -34,6 +34,7 @@
 #include "mission/draw/feature_tracks.hpp"
 #include "mission/draw/grasp_phase.hpp"
 #include "mission/draw/line_phase.hpp"
+#include "mission/draw/online_calib.hpp"
 #include "mission/draw/phase_context.hpp"
 #include "mission/draw/phases.hpp"
 #include "mission/draw/records.hpp"
@@ -90,6 +91,7 @@ class DrawMission : public Mission {
   const Scene& scene() const { return survey_.scene(); }
   const AcquirePhase& acquirePhase() const { return acquire_; }
   const AcquireView& acquireView() const { return records_.acquire_view; }
+  const OnlineCalib& onlineCalib() const { return online_; }
 
  private:
   DrawContext context(double t_s);
@@ -102,6 +104,7 @@ class DrawMission : public Mission {
   // Configuration (init).
   DrawConfig cfg_;
   StereoRig rig_;
+  StereoRig start_rig_;  // the calibration read at init (rig_ may follow the on-line estimate)
   std::string calib_source_ = "none";
   DrawParams params_;
   ToolView tool_;
@@ -115,6 +118,7 @@ class DrawMission : public Mission {
   SceneSurvey survey_;
   ContactControl contact_;
   DrawRecords records_;
+  OnlineCalib online_;
   ServoView view_;
   double t_s_ = 0.0;
   bool stopped_ = false;  // by the firmware

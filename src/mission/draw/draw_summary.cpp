@@ -34,6 +34,7 @@ nlohmann::json orNull(double v) { return v >= 0.0 ? nlohmann::json(v) : nlohmann
 }  // namespace
 
 void DrawMission::summarize(nlohmann::json* summary) const {
+  online_.summarize(summary);  // calib.online (docs/mission.md)
   using nlohmann::json;
   json& s = *summary;
   const DrawRecords& r = records_;
