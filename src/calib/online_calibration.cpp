@@ -17,7 +17,8 @@ using RowJac = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxRows, 6>;
 }  // namespace
 
 const char* checkSettings(const OnlineSettings& s) {
-  if (!(s.prior_sigma_m > 0.0) || !(s.prior_sigma_rad > 0.0)) return "the prior's sigmas must be positive";
+  if (!(s.prior_sigma_m > 0.0) || !(s.prior_sigma_rad > 0.0) || !(s.moved_sigma_m > 0.0) || !(s.moved_sigma_rad > 0.0))
+    return "the prior's sigmas must be positive";
   if (!(s.pixel_sigma_px > 0.0) || !(s.min_sigma_px > 0.0)) return "the pixel sigmas must be positive";
   if (!(s.false_alarm_rate > 0.0 && s.false_alarm_rate < 0.5)) return "false_alarm_rate must be in (0, 0.5)";
   if (!(s.kappa > 1.0)) return "kappa must exceed 1";
@@ -75,14 +76,14 @@ void OnlineCameraPose::reset() {
   alarms_ = 0;
   alarm_t_s_ = -1.0;
   test_ = ChangeTest{};
-  forget();
+  forget(s_.prior_sigma_m, s_.prior_sigma_rad);
 }
 
-void OnlineCameraPose::forget() {
+void OnlineCameraPose::forget(double sigma_m, double sigma_rad) {
   prior_mean_ = t_c_b_;
   prior_info_.setZero();
-  const double im = 1.0 / (s_.prior_sigma_m * s_.prior_sigma_m);
-  const double ir = 1.0 / (s_.prior_sigma_rad * s_.prior_sigma_rad);
+  const double im = 1.0 / (sigma_m * sigma_m);
+  const double ir = 1.0 / (sigma_rad * sigma_rad);
   prior_info_.diagonal() << im, im, im, ir, ir, ir;
   start_info_ = prior_info_;
   folded_info_.setZero();
@@ -193,7 +194,7 @@ bool OnlineCameraPose::alarm(double z, double t_s) {
   if (test_.s <= threshold()) return false;
   ++alarms_;
   alarm_t_s_ = t_s;
-  forget();
+  forget(s_.moved_sigma_m, s_.moved_sigma_rad);
   return true;
 }
 

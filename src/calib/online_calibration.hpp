@@ -66,6 +66,8 @@ struct OnlineObservation {
 struct OnlineSettings {
   double prior_sigma_m = 0.02;     // the starting calibration's sigma per axis (translation)
   double prior_sigma_rad = 0.035;  // ... and rotation (2 deg)
+  double moved_sigma_m = 0.02;     // the prior's sigmas around the estimate after an alarm: a
+  double moved_sigma_rad = 0.035;  // moved camera is where the bump put it, not near the start
   double pixel_sigma_px = 0.3;     // the weight of a pixel residual before sigma^2 is estimated
   double false_alarm_rate = 1e-6;  // per observation: h = ln(1 / rate)
   double kappa = 4.0;              // the variance ratio the CUSUM is tuned to detect
@@ -132,7 +134,7 @@ class OnlineCameraPose {
   void fold(const OnlineObservation& o);
   void step();
   bool alarm(double z, double t_s);
-  void forget();
+  void forget(double sigma_m, double sigma_rad);
   double weight() const;  // 1 / sigma^2 of a pixel residual
 
   Camera cam_;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -19,6 +18,7 @@ constexpr int kWideSearchPx = 14;   // ... after a frame without the dots (a cam
 constexpr double kConsistentPx = 1.5;
 constexpr double kImageMarginPx = 8.0;
 constexpr double kMaxSpeed_m_s = 0.1;
+constexpr int kUseAfter = 8;
 constexpr double kMaxRate_rad_s = 0.5;
 
 // A calibrated start: the batch calibration's few millimetres and hundredths of a degree
@@ -151,7 +151,6 @@ bool OnlineCalib::process(const CameraFrames& frames, StereoRig* rig) {
     ++frames_used_[c];
     calib::OnlineCameraPose& cam = est_.camera(k);
     if (cam.add(o)) {
-      std::fprintf(stderr, "ALARM t=%.3f k=%d z=%.2f sigma=%.3f seen=%d\n", o.t_s, k, cam.test().last_z, std::sqrt(cam.test().sigma2), cam.test().seen);
       moved = true;
       in_use_ = true;  // the starting calibration is known wrong now
       // The estimate's prediction now carries the jump in the offset; it re-converges.
@@ -162,9 +161,9 @@ bool OnlineCalib::process(const CameraFrames& frames, StereoRig* rig) {
     }
   }
   if (rough_) in_use_ = true;
-  // Servo with the estimate once both windows are full since the start or the last alarm.
-  if (in_use_ && est_.camera(0).windowSize() == calib::kOnlineWindow &&
-      est_.camera(1).windowSize() == calib::kOnlineWindow) {
+  // Servo with the estimate once both windows hold kUseAfter observations since the start or
+  // the last alarm (a third of a second of frames: the jump itself is seen in a few).
+  if (in_use_ && est_.camera(0).windowSize() >= kUseAfter && est_.camera(1).windowSize() >= kUseAfter) {
     const StereoRig e = est_.rig();
     rig->T_c1_b = e.T_c1_b;
     rig->T_c1_c2 = e.T_c1_c2;
