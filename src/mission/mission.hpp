@@ -66,6 +66,7 @@ struct MissionContext {
   // A calibration of another size belongs to other cameras. 0: not known.
   int image_width = 0, image_height = 0;
   std::string calib_path;
+  bool calib_rough = false;  // --calib-rough: start from the rig off by 2 deg / 2 cm (seeded)
   std::string scene_path;
   std::string out_dir;
 };

@@ -34,6 +34,11 @@ bool DrawMission::init(const MissionContext& context, std::string* error) {
                  "not a calibration of this cell\n");
     calib_source_ = "nominal";
   }
+  calib_rough_ = context.calib_rough;
+  if (calib_rough_) {
+    rig = roughRig(rig, context.seed);
+    calib_source_ += " (rough: 2 deg, 2 cm)";
+  }
   return initWith(context, rig, defaultDrawConfig(), error);
 }
 
@@ -74,7 +79,7 @@ bool DrawMission::initWith(const MissionContext& context, const StereoRig& rig, 
     }
   }
   tracks_.configure(cfg_.dot_tracking, cfg_.band_tracking);
-  online_.configure(rig_, tool_.gripperDots(), cfg_.dot_tracking.blob, false);
+  online_.configure(rig_, tool_.gripperDots(), cfg_.dot_tracking.blob, calib_rough_);
   machine_.configure(cfg_.limits);
   out_dir_ = context.out_dir;
   if (!records_.acquire_view.init(rig_.width, rig_.height)) {
@@ -108,6 +113,15 @@ void DrawMission::start(const TickInputs& in) {
   drawing_.reset();
   view_ = ServoView{};
   stopped_ = false;
+  if (calib_rough_) {
+    // The arm shows the gripper's dots to the cameras first; the phases start after it.
+    const char* why = "";
+    if (self_cal_.start(rig_, tool_.gripperDots(), arm_, in.t_s, &why)) return;
+    machine_.start(in.t_s);
+    machine_.fail(in.t_s, why);
+    seen_changes_ = machine_.changes();
+    return;
+  }
   machine_.start(in.t_s);
   seen_changes_ = machine_.changes();
   DrawContext c = context(in.t_s);
@@ -167,6 +181,22 @@ void DrawMission::step(const TickInputs& in, MissionOutput* out) {
   view_.screw.setZero();
   frames_.take(in);
   online_.process(frames_, &rig_);  // the gripper's dots in every frame: the rig on line
+  if (calib_rough_ && self_cal_.stage() != SelfCalibration::Stage::kDone &&
+      self_cal_.stage() != SelfCalibration::Stage::kFailed && !stopped_) {
+    if (self_cal_.step(arm_, online_, in.t_s) == SelfCalibration::Stage::kDone) {
+      rig_ = online_.estimator().rig();  // the survey sees the scene through the calibrated rig
+      machine_.start(in.t_s);
+      seen_changes_ = machine_.changes();
+      DrawContext c = context(in.t_s);
+      beginPhase(DrawPhase::kAcquire, c);
+    }
+    out->q_cmd_rad = arm_.command();
+    out->gripper_closed = arm_.gripperClosed();
+    out->phase = toString(DrawPhase::kAcquire);
+    out->state = MissionState::kRunning;
+    writeChannels(out);
+    return;
+  }
   tracks_.process(frames_);
   // A timed-out acquisition says what it was still looking for.
   machine_.tick(in.t_s, machine_.phase() == DrawPhase::kAcquire ? records_.note.text : nullptr);

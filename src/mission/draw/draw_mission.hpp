@@ -39,6 +39,7 @@
 #include "mission/draw/phases.hpp"
 #include "mission/draw/records.hpp"
 #include "mission/draw/scene_survey.hpp"
+#include "mission/draw/self_calibration.hpp"
 #include "mission/draw/tool_view.hpp"
 #include "mission/draw/transfer_phase.hpp"
 #include "mission/mission.hpp"
@@ -92,6 +93,7 @@ class DrawMission : public Mission {
   const AcquirePhase& acquirePhase() const { return acquire_; }
   const AcquireView& acquireView() const { return records_.acquire_view; }
   const OnlineCalib& onlineCalib() const { return online_; }
+  const SelfCalibration& selfCalibration() const { return self_cal_; }
 
  private:
   DrawContext context(double t_s);
@@ -119,6 +121,8 @@ class DrawMission : public Mission {
   ContactControl contact_;
   DrawRecords records_;
   OnlineCalib online_;
+  bool calib_rough_ = false;   // --calib-rough: the self-calibration runs before the phases
+  SelfCalibration self_cal_;
   ServoView view_;
   double t_s_ = 0.0;
   bool stopped_ = false;  // by the firmware

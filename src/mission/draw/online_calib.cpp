@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <nlohmann/json.hpp>
 
 #include "base/units.hpp"
@@ -15,6 +16,7 @@ namespace {
 
 constexpr int kSearchPx = 3;        // the offset grid's half width, frame to frame
 constexpr int kWideSearchPx = 14;   // ... after a frame without the dots (a camera bump: 7-10 px)
+constexpr int kRoughSearchPx = 40;  // ... from a rough start (2 deg, 2 cm)
 constexpr double kConsistentPx = 1.5;
 constexpr double kImageMarginPx = 8.0;
 constexpr double kMaxSpeed_m_s = 0.1;
@@ -32,6 +34,26 @@ calib::OnlineSettings settingsFor(bool rough) {
 
 }  // namespace
 
+StereoRig roughRig(const StereoRig& rig, std::uint64_t seed) {
+  std::mt19937_64 rng(seed ^ 0x6361'6c69'6272'6f75ULL);
+  std::normal_distribution<double> n;
+  auto unit = [&] {
+    const Vec3 v(n(rng), n(rng), n(rng));
+    return Vec3(v.normalized());
+  };
+  Pose t_c_b[2];
+  for (int k = 0; k < 2; ++k) {
+    Vec6 d;
+    d.head<3>() = 0.02 * unit();
+    d.tail<3>() = 2.0 * kRadPerDeg * unit();
+    t_c_b[k] = calib::perturbLeft(rig.T_c_b(k), d);
+  }
+  StereoRig r = rig;
+  r.T_c1_b = t_c_b[0];
+  r.T_c1_c2 = t_c_b[0] * t_c_b[1].inverse();
+  return r;
+}
+
 void OnlineCalib::configure(const StereoRig& rig, const std::array<Vec3, 4>& dots_g, const BlobParams& blob, bool rough) {
   start_rig_ = rig;
   dots_g_ = dots_g;
@@ -46,7 +68,7 @@ void OnlineCalib::start() {
   in_use_ = false;
   history_head_ = history_count_ = 0;
   offset_px_[0] = offset_px_[1] = Vec2::Zero();
-  radius_px_ = {kWideSearchPx, kWideSearchPx};
+  radius_px_[0] = radius_px_[1] = rough_ ? kRoughSearchPx : kWideSearchPx;
   frames_used_ = {};
   frames_missed_ = {};
   first_alarm_s_ = -1.0;
@@ -92,7 +114,7 @@ bool OnlineCalib::measure(int k, const GrayView& image, const Pose& t_b_g, calib
     const Vec3 x_c = t_c_b * (t_b_g * dots_g_[i]);
     if (!inFront(x_c)) return false;
     pred[i] = project(cam, x_c);
-    if (!start_rig_.inImage(pred[i] + offset_px_[c], kImageMarginPx + radius_px_[c])) return false;
+    if (!start_rig_.inImage(pred[i] + offset_px_[c], kImageMarginPx)) return false;
   }
   // The common offset that puts the darkest 2 x 2 blocks under the four predictions.
   auto darkness = [&](const Vec2& p) {
@@ -144,7 +166,8 @@ bool OnlineCalib::process(const CameraFrames& frames, StereoRig* rig) {
     if (!poseAt(o.t_s, &o.t_b_g) || !slow(o.t_s)) continue;
     if (!measure(k, frames.image(k).view(), o.t_b_g, &o)) {
       ++frames_missed_[c];
-      radius_px_[c] = kWideSearchPx;
+      // Until the rough start has been calibrated, its error (up to ~36 px) is searched.
+      radius_px_[c] = rough_ && est_.camera(k).windowSize() < calib::kOnlineWindow ? kRoughSearchPx : kWideSearchPx;
       continue;
     }
     radius_px_[c] = kSearchPx;

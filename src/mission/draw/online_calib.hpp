@@ -20,6 +20,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -29,6 +30,10 @@
 #include "vision/blob.hpp"
 
 namespace vgfc::mission::draw {
+
+// The rig of --calib-rough: each camera's pose moved by 2 deg about a random axis and 2 cm
+// along a random direction (in its own frame), drawn from the seed. Init-time.
+StereoRig roughRig(const StereoRig& rig, std::uint64_t seed);
 
 class OnlineCalib {
  public:
