@@ -77,3 +77,29 @@ TEST(DrawMission, OnlineCalibrationDetectsACameraBump) {
     EXPECT_LT(num(r.summary, "calib.online.T_c1_b_err.deg"), 0.2) << label;
   }
 }
+
+// --calib-rough: the rig off by 2 deg and 2 cm per camera (drawn from the seed); the arm shows
+// the gripper's dots to the cameras at a few poses, then the mission grasps and draws within
+// the default bounds, and the final T_c1_b is within 3 mm and 0.1 deg of the truth.
+TEST(DrawMission, RoughCalibrationCalibratesItselfOnLine) {
+  ASSERT_EQ(access(kFirmware.c_str(), X_OK), 0) << kFirmware << " is not built (make all)";
+  std::vector<MissionRun> runs;
+  for (std::uint64_t seed : {11, 12, 13}) runs.emplace_back("", seed, std::vector<std::string>{"--calib-rough"});
+  runs.emplace_back("tests/scenes/tilted_8deg.json", 14, std::vector<std::string>{"--calib-rough"});
+  runAll(&runs);
+  for (const MissionRun& r : runs) {
+    const std::string label = (r.scene.empty() ? std::string("default") : r.scene) + " rough seed " + std::to_string(r.seed);
+    ASSERT_TRUE(r.has_summary) << label << "\n" << r.log;
+    printRun(label.c_str(), r);
+    std::printf("  %s: self-calibration %.0f poses, %.1f-%.1f s; T_c1_b err %.2f mm %.3f deg\n", label.c_str(),
+                num(r.summary, "calib.online.self_calibration.poses_visited"),
+                num(r.summary, "calib.online.self_calibration.start_s"),
+                num(r.summary, "calib.online.self_calibration.end_s"), num(r.summary, "calib.online.T_c1_b_err.mm"),
+                num(r.summary, "calib.online.T_c1_b_err.deg"));
+    expectCompleted(r, Bounds{}, label.c_str());
+    EXPECT_TRUE(r.summary["calib"]["online"]["rough_start"].get<bool>()) << label;
+    EXPECT_LT(num(r.summary, "calib.online.T_c1_b_err.mm"), 3.0) << label;
+    EXPECT_LT(num(r.summary, "calib.online.T_c1_b_err.deg"), 0.1) << label;
+    EXPECT_TRUE(std::isnan(num(r.summary, "calib.online.bump_detected_s"))) << label;
+  }
+}

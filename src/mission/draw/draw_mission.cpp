@@ -185,6 +185,7 @@ void DrawMission::step(const TickInputs& in, MissionOutput* out) {
       self_cal_.stage() != SelfCalibration::Stage::kFailed && !stopped_) {
     if (self_cal_.step(arm_, online_, in.t_s) == SelfCalibration::Stage::kDone) {
       rig_ = online_.estimator().rig();  // the survey sees the scene through the calibrated rig
+      online_.freeze();
       machine_.start(in.t_s);
       seen_changes_ = machine_.changes();
       DrawContext c = context(in.t_s);

@@ -65,7 +65,8 @@ void OnlineCalib::configure(const StereoRig& rig, const std::array<Vec3, 4>& dot
 
 void OnlineCalib::start() {
   est_.reset();
-  in_use_ = false;
+  in_use_ = rough_;
+  used_ = false;
   history_head_ = history_count_ = 0;
   offset_px_[0] = offset_px_[1] = Vec2::Zero();
   radius_px_[0] = radius_px_[1] = rough_ ? kRoughSearchPx : kWideSearchPx;
@@ -183,13 +184,13 @@ bool OnlineCalib::process(const CameraFrames& frames, StereoRig* rig) {
       }
     }
   }
-  if (rough_) in_use_ = true;
   // Servo with the estimate once both windows hold kUseAfter observations since the start or
   // the last alarm (a third of a second of frames: the jump itself is seen in a few).
   if (in_use_ && est_.camera(0).windowSize() >= kUseAfter && est_.camera(1).windowSize() >= kUseAfter) {
     const StereoRig e = est_.rig();
     rig->T_c1_b = e.T_c1_b;
     rig->T_c1_c2 = e.T_c1_c2;
+    used_ = true;
     // The offsets were relative to the old estimate; the new one predicts the dots itself.
   }
   return moved;
@@ -200,7 +201,7 @@ void OnlineCalib::summarize(nlohmann::json* summary) const {
   j["updates"] = est_.updates();
   j["bump_detected_s"] = first_alarm_s_ >= 0.0 ? nlohmann::json(first_alarm_s_) : nlohmann::json(nullptr);
   j["bump_camera"] = first_alarm_camera_;
-  j["in_use"] = in_use_;
+  j["in_use"] = used_;
   j["rough_start"] = rough_;
   const StereoRig e = est_.rig();
   auto matrix = [](const Pose& p) {

@@ -15,7 +15,8 @@
 // The mission keeps its starting calibration (the batch calibration of the chessboard, more
 // accurate than a few seconds of gripper frames) until the change test says a camera moved, or
 // when it was told the start is rough (--calib-rough): from then on the rig it servoes with is
-// the on-line estimate, once the estimator's window is full. No allocation after init; bounded
+// the on-line estimate (a rough start: the estimate at the end of the self-calibration, then
+// held until a camera move). No allocation after init; bounded
 // work per frame (the offset grid, four blobs, one LM iteration over the window).
 #pragma once
 
@@ -49,6 +50,10 @@ class OnlineCalib {
 
   const calib::OnlineCalibration& estimator() const { return est_; }
   bool inUse() const { return in_use_; }
+  // The rig the mission servoes with stays where it is from now on (until a camera move is
+  // detected): the self-calibration is over, and a rig that keeps changing under the plane's
+  // estimate (2.51) would turn the estimate's wander into slope.
+  void freeze() { in_use_ = false; }
   double firstAlarmS() const { return first_alarm_s_; }
   // calib.online in summary.json (docs/mission.md).
   void summarize(nlohmann::json* summary) const;
@@ -70,7 +75,8 @@ class OnlineCalib {
   std::array<Vec3, 4> dots_g_{};
   BlobParams blob_;
   bool rough_ = false;
-  bool in_use_ = false;
+  bool in_use_ = false;  // the mission's rig follows the estimate
+  bool used_ = false;    // ... and has at some point
   std::array<Sample, kHistory> history_{};
   int history_head_ = 0, history_count_ = 0;
   std::array<Vec2, 2> offset_px_{Vec2::Zero(), Vec2::Zero()};

@@ -16,7 +16,7 @@ constexpr double kMinToolZ_m = 1.30;     // above the pen standing in its holder
 constexpr double kSpeedFraction = 0.25;  // of each joint's limit, as the mission's other joint moves
 constexpr double kSettleS = 0.4;
 constexpr double kDwellS = 0.5;          // 15 frames per camera at rest
-constexpr int kMinPoses = 4;
+constexpr int kMinPoses = 8;  // the covariance does not know the dots' and the kinematics' biases: visit most
 constexpr double kTargetSigma_m = 0.001;                 // per axis, both cameras
 constexpr double kTargetSigma_rad = 0.03 * kRadPerDeg;
 
