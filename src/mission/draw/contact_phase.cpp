@@ -20,6 +20,7 @@ bool ContactControl::design(force::ForceSettings* settings, double rate_hz, cons
   force::ForceLoopModel model;
   model.period_s = settings->period_s;
   model.stiffness_n_per_m = settings->stiffness_n_per_m;
+  model.robot_lag_s = settings->robot_lag_s;
   model.jr3_filter = settings->signal.jr3_filter;
   model.lowpass_hz = settings->signal.lowpass_hz;
   designed_rate_hz_ = rate_hz;
@@ -34,7 +35,7 @@ void ContactControl::start(const DrawConfig& config, double force_ref_n, double 
   // The gain was designed for the rate the context announced; another rate gets the design
   // rule's value (K_F k_z T_rob = 1/4), which is stable at every rate from 15 Hz up.
   if (std::abs(1.0 / dt_s - designed_rate_hz_) > 0.01 * designed_rate_hz_)
-    fs.gain_m_per_n_s = std::min(designed_gain_, 1.0 / (4.0 * fs.stiffness_n_per_m * 0.1));
+    fs.gain_m_per_n_s = std::min(designed_gain_, 1.0 / (4.0 * fs.stiffness_n_per_m * fs.robot_lag_s));
   fs.force_ref_n = force_ref_n;
   // A slow loop (the thesis' 15 Hz) sees the contact later and has fewer force samples per
   // centimetre of line: the speeds toward the board and along it are bounded per tick.
@@ -154,7 +155,9 @@ void ApproachPhase::step(DrawContext& c, const TickInputs& in) {
   if (!c.contact.step(c, in, c.scene().pathDot(0), &at_dot)) return;
   const force::ContactPhase contact = c.contact.controller().phase();
   if (clock_.stage() == Stage::kTare && contact != force::ContactPhase::kTare) clock_.enter(Stage::kDescend, in.t_s);
-  if (clock_.stage() == Stage::kDescend && contact == force::ContactPhase::kContact) c.machine.next(in.t_s);
+  // On the first dot until the stiffness probe is over (docs/force-control.md).
+  if (clock_.stage() == Stage::kDescend && contact == force::ContactPhase::kContact && !c.contact.controller().probing())
+    c.machine.next(in.t_s);
 }
 
 // ---- draw -------------------------------------------------------------------------------------

@@ -42,6 +42,8 @@ class ContactControl {
   bool running() const { return force_.has_value(); }  // from the first start()
   const force::ForceController& controller() const { return *force_; }
   double designedGain() const { return designed_gain_; }
+  // The robot's lag as identified (ArmMotion): the force law's gain and contact speed follow it.
+  void setRobotLag(double lag_s) { force_->setRobotLag(lag_s); }
 
  private:
   std::optional<force::ForceController> force_;
