@@ -113,6 +113,7 @@ void DrawMission::start(const TickInputs& in) {
   drawing_.reset();
   view_ = ServoView{};
   stopped_ = false;
+  online_hold_ = false;
   if (calib_rough_) {
     // The arm shows the gripper's dots to the cameras first; the phases start after it.
     const char* why = "";
@@ -181,6 +182,14 @@ void DrawMission::step(const TickInputs& in, MissionOutput* out) {
   view_.screw.setZero();
   frames_.take(in);
   online_.process(frames_, &rig_);  // the gripper's dots in every frame: the rig on line
+  // A camera that may have moved: no in-plane motion (as for a lost feature) until it is known.
+  if (online_.suspect() && machine_.running() && !machine_.holding()) {
+    machine_.hold(in.t_s, "a camera moved");
+    online_hold_ = true;
+  } else if (online_hold_ && !online_.suspect()) {
+    machine_.resume(in.t_s);
+    online_hold_ = false;
+  }
   if (calib_rough_ && self_cal_.stage() != SelfCalibration::Stage::kDone &&
       self_cal_.stage() != SelfCalibration::Stage::kFailed && !stopped_) {
     if (self_cal_.step(arm_, online_, in.t_s) == SelfCalibration::Stage::kDone) {

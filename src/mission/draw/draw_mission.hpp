@@ -121,6 +121,7 @@ class DrawMission : public Mission {
   ContactControl contact_;
   DrawRecords records_;
   OnlineCalib online_;
+  bool online_hold_ = false;   // the mission holds while a camera may have moved
   bool calib_rough_ = false;   // --calib-rough: the self-calibration runs before the phases
   SelfCalibration self_cal_;
   ServoView view_;

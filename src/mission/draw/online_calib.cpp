@@ -20,7 +20,7 @@ constexpr int kRoughSearchPx = 40;  // ... from a rough start (2 deg, 2 cm)
 constexpr double kConsistentPx = 1.5;
 constexpr double kImageMarginPx = 8.0;
 constexpr double kMaxSpeed_m_s = 0.1;
-constexpr int kUseAfter = 8;
+constexpr int kUseAfter = 4;
 constexpr double kMaxRate_rad_s = 0.5;
 
 // A calibrated start: the batch calibration's few millimetres and hundredths of a degree
@@ -67,6 +67,7 @@ void OnlineCalib::start() {
   est_.reset();
   in_use_ = rough_;
   used_ = false;
+  reconverging_ = false;
   history_head_ = history_count_ = 0;
   offset_px_[0] = offset_px_[1] = Vec2::Zero();
   radius_px_[0] = radius_px_[1] = rough_ ? kRoughSearchPx : kWideSearchPx;
@@ -177,6 +178,7 @@ bool OnlineCalib::process(const CameraFrames& frames, StereoRig* rig) {
     if (cam.add(o)) {
       moved = true;
       in_use_ = true;  // the starting calibration is known wrong now
+      reconverging_ = true;
       // The estimate's prediction now carries the jump in the offset; it re-converges.
       if (first_alarm_s_ < 0.0) {
         first_alarm_s_ = o.t_s;
@@ -191,9 +193,19 @@ bool OnlineCalib::process(const CameraFrames& frames, StereoRig* rig) {
     rig->T_c1_b = e.T_c1_b;
     rig->T_c1_c2 = e.T_c1_c2;
     used_ = true;
+    reconverging_ = false;
     // The offsets were relative to the old estimate; the new one predicts the dots itself.
   }
   return moved;
+}
+
+bool OnlineCalib::suspect() const {
+  if (reconverging_) return true;
+  for (int k = 0; k < kCameras; ++k) {
+    const calib::OnlineCameraPose& c = est_.camera(k);
+    if (c.test().s >= c.threshold() / calib::OnlineSettings{}.persistence - 1e-9) return true;
+  }
+  return false;
 }
 
 void OnlineCalib::summarize(nlohmann::json* summary) const {

@@ -50,6 +50,10 @@ class OnlineCalib {
 
   const calib::OnlineCalibration& estimator() const { return est_; }
   bool inUse() const { return in_use_; }
+  // A camera may have moved: the change test holds evidence worth at least one outlier's
+  // share (h / persistence, which unchanged frames reach about once in 10^7), or it fired and
+  // the estimate is not yet in use. The mission holds its in-plane motion meanwhile.
+  bool suspect() const;
   // The rig the mission servoes with stays where it is from now on (until a camera move is
   // detected): the self-calibration is over, and a rig that keeps changing under the plane's
   // estimate (2.51) would turn the estimate's wander into slope.
@@ -77,6 +81,7 @@ class OnlineCalib {
   bool rough_ = false;
   bool in_use_ = false;  // the mission's rig follows the estimate
   bool used_ = false;    // ... and has at some point
+  bool reconverging_ = false;  // an alarm, the estimate not yet in use
   std::array<Sample, kHistory> history_{};
   int history_head_ = 0, history_count_ = 0;
   std::array<Vec2, 2> offset_px_{Vec2::Zero(), Vec2::Zero()};
