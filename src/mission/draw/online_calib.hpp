@@ -14,7 +14,8 @@
 //
 // The mission keeps its starting calibration (the batch calibration of the chessboard, more
 // accurate than a few seconds of gripper frames) until the change test says a camera moved, or
-// when it was told the start is rough (--calib-rough): from then on the rig it servoes with is
+// when it was told the start is rough (--calib-rough): from then on (4 observations after the
+// alarm) the rig it servoes with is
 // the on-line estimate (a rough start: the estimate at the end of the self-calibration, then
 // held until a camera move). No allocation after init; bounded
 // work per frame (the offset grid, four blobs, one LM iteration over the window).
