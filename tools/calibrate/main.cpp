@@ -1,4 +1,4 @@
-// vgfc-calibrate DATASET -o calib.json: the stereo rig from a calibration dataset
+// vgfc-calibrate DATASET -o calib.json: cameras and robot from a calibration dataset
 // (docs/calibration.md). All the work is in tools/calibrate/command.
 #include <iostream>
 
@@ -6,5 +6,5 @@
 #include "tools/calibrate/command.hpp"
 
 int main(int argc, char** argv) {
-  return vgfc::guardedMain("vgfc-calibrate", [&] { return vgfc::calib::runCalibrateCommand(argc, argv, std::cerr); });
+  return vgfc::guardedMain("vgfc-calibrate", [&] { return vgfc::calib::runCalibrateCommand(argc, argv, std::cout, std::cerr); });
 }
