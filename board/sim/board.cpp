@@ -71,6 +71,7 @@ int prepare(const Options& options, BoardConfig* config, mission::MissionContext
   for (hal::CameraConfig& camera : config->cameras) {  // the scene's rig renders them
     camera.width = s.rig.width;
     camera.height = s.rig.height;
+    camera.fps = s.fps;
   }
   context->rate_hz = s.rate_hz;
   context->force_ref_n = s.force_ref_n;

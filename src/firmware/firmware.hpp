@@ -87,6 +87,7 @@ struct FirmwareConfig {
   std::string mission_name;
   std::string scene_name;
   std::uint64_t seed = 1;
+  double camera_fps = 0.0;  // the cameras' nominal frame rate (the vision's rate); 0: not known
   double enable_timeout_s = 5.0;
   double max_time_s = 0.0;       // 0: none
   RealtimeRequest realtime;      // lock memory, loop at SCHED_FIFO on the board's CPUs
@@ -126,6 +127,10 @@ struct LoopSummary {
   std::uint64_t ticks = 0;
   double sim_time_s = 0.0;
   std::uint64_t deadline_misses = 0;
+  // Of deadline_misses, the ticks whose own work (the loop thread's CPU time) exceeded the
+  // period: on a simulated board, whose clock is not paced by the wall, the deadline check.
+  std::uint64_t budget_misses = 0;
+  double tick_cpu_max_us = 0;
   double tick_mean_us = 0, tick_max_us = 0, tick_p99_us = 0, jitter_max_us = 0, jitter_p99_us = 0;
   std::uint64_t heap_allocs_after_seal = 0;
   std::uint64_t telemetry_rows = 0, telemetry_dropped = 0;
@@ -266,6 +271,8 @@ class Firmware : public console::ConsoleBackend {
   PerfCounter tick_perf_;
   std::int64_t jitter_max_ns_ = 0;
   std::uint64_t deadline_misses_ = 0;
+  std::uint64_t budget_misses_ = 0;
+  std::int64_t tick_cpu_max_ns_ = 0;
   int misses_in_row_ = 0;
   float last_tick_us_ = 0.0f;
 

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cfenv>
 #include <cstdio>
-#include <cstring>
 #include <chrono>
 #include <cstring>
 #include <thread>
@@ -75,16 +74,26 @@ int Firmware::run() {
       jitter_max_ns_ = std::max(jitter_max_ns_, t_ns_ - next);
       jitter_hist_.add(t_ns_ - next);
     }
+    const std::int64_t cpu0 = simulated ? perfThreadCpuNs() : 0;
     tick();
     next += period_ns_;
     // Late: skip the missed deadlines, keep the phase of the schedule. A simulated clock is
     // late only when the scene stalls the loop (a hung process), and is treated the same way.
     const hal::TimeNs now = clock.now();
+    // A simulated clock waits for the tick, so its own budget is the check: the tick's CPU
+    // time (not the wall's, which other processes on the machine stretch) against the period.
+    // That is what the same work would take on a real clock with the loop alone on its core.
+    const std::int64_t cpu = simulated ? perfThreadCpuNs() - cpu0 : 0;
+    tick_cpu_max_ns_ = std::max(tick_cpu_max_ns_, cpu);
     if (now > next) {
       const hal::TimeNs missed = (now - next) / period_ns_ + 1;
       next += missed * period_ns_;
       deadline_misses_ += static_cast<std::uint64_t>(missed);
       misses_in_row_ += static_cast<int>(missed);
+    } else if (cpu > period_ns_) {
+      ++deadline_misses_;
+      ++budget_misses_;
+      ++misses_in_row_;
     } else {
       misses_in_row_ = 0;
     }
@@ -101,6 +110,8 @@ int Firmware::run() {
   loop_summary_.ticks = tick_;
   loop_summary_.sim_time_s = hal::toSeconds(t_ns_ - t0_ns_);
   loop_summary_.deadline_misses = deadline_misses_;
+  loop_summary_.budget_misses = budget_misses_;
+  loop_summary_.tick_cpu_max_us = static_cast<double>(tick_cpu_max_ns_) * 1e-3;
   loop_summary_.tick_mean_us = tick_perf_.meanUs();
   loop_summary_.tick_max_us = tick_perf_.maxUs();
   loop_summary_.tick_p99_us = tick_hist_.percentileUs(0.99);
@@ -287,6 +298,8 @@ void Firmware::resetPerf() {
   jitter_hist_.reset();
   jitter_max_ns_ = 0;
   deadline_misses_ = 0;
+  budget_misses_ = 0;
+  tick_cpu_max_ns_ = 0;
 }
 
 }  // namespace vgfc::firmware

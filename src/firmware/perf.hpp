@@ -1,18 +1,29 @@
 // Perf counters of the loop (PX4's perf_counter in fixed form): per task the number of runs,
 // total, maximum and overruns of its time budget; for the whole tick a histogram (1 us bins)
 // for the 99th percentile, and for wake-ups the jitter against the deadline. Times come from
-// std::chrono::steady_clock (CPU time spent, also on a simulated board). No allocation.
+// std::chrono::steady_clock (wall time, preemption included, also on a simulated board); the
+// loop's own budget check on a simulated board reads the thread's CPU time instead
+// (perfThreadCpuNs), which a shared machine's other processes do not inflate. No allocation.
 #pragma once
 
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <ctime>
 
 namespace vgfc::firmware {
 
 inline std::int64_t perfNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+// CPU time consumed by the calling thread (CLOCK_THREAD_CPUTIME_ID): a system call, about
+// 0.3 us, so read once or twice per tick, not per task.
+inline std::int64_t perfThreadCpuNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
 }
 
 class PerfCounter {

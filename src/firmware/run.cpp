@@ -103,6 +103,7 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   context.rate_hz = config.rate_hz;
   context.image_width = config.cameras[0].width;  // both cameras' (the board file checks)
   context.image_height = config.cameras[0].height;
+  context.camera_fps = config.cameras[0].fps;
   if (!mission->init(context, &error)) return fail(kExitBadInput, error);
   if (params.find("FORCE_REF_N") >= 0 &&
       params.setByName("FORCE_REF_N", context.force_ref_n, true) != ParamStatus::kOk)
@@ -148,6 +149,7 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   fc.mission_name = mission->name();
   fc.scene_name = !context.scene_name.empty() ? context.scene_name : options.scene_path.empty() ? board.name : options.scene_path;
   fc.seed = context.seed;
+  fc.camera_fps = context.camera_fps;
   fc.enable_timeout_s = config.enable_timeout_s;
   fc.max_time_s = options.max_time_s;
   fc.realtime = realtimeRequest(config);

@@ -41,6 +41,8 @@ bool Firmware::writeSummary() {
   s["loop"] = {{"rate_hz", 1.0 / period_s_},
                {"ticks", loop_summary_.ticks},
                {"deadline_misses", loop_summary_.deadline_misses},
+               {"budget_misses", loop_summary_.budget_misses},
+               {"tick_cpu_max_us", loop_summary_.tick_cpu_max_us},
                {"tick_wcet_us", loop_summary_.tick_max_us},
                {"tick_p99_us", loop_summary_.tick_p99_us},
                {"tick_mean_us", loop_summary_.tick_mean_us},
@@ -51,6 +53,9 @@ bool Firmware::writeSummary() {
                {"telemetry_dropped", loop_summary_.telemetry_dropped},
                {"telemetry_keep_every", loop_summary_.telemetry_keep_every},
                {"tasks", tasks}};
+  // The run's controller settings; the mission adds its own (the servo's rate, its modes).
+  s["controller"] = {{"rate_hz", 1.0 / period_s_},
+                     {"vision_rate_hz", config_.camera_fps > 0.0 ? json(config_.camera_fps) : json(nullptr)}};
   if (!config_.record_dir.empty())
     s["record"] = {{"dir", config_.record_dir},
                    {"frames", recorder_.recorded()},

@@ -65,6 +65,7 @@ struct MissionContext {
   // The cameras' image size (px): the board file's cameras, the scene's rig on the sim board.
   // A calibration of another size belongs to other cameras. 0: not known.
   int image_width = 0, image_height = 0;
+  double camera_fps = 0.0;  // their nominal frame rate (the rate of new features); 0: not known
   std::string calib_path;
   std::string scene_path;
   std::string out_dir;

@@ -62,6 +62,7 @@ bool DrawMission::initWith(const MissionContext& context, const StereoRig& rig, 
   tool_.configure(cfg_);
   survey_.configure(cfg_, tool_.gripperDots());
   const char* bad_key = nullptr;
+  rate_hz_ = context.rate_hz;
   if (!contact_.design(&cfg_.force, context.rate_hz, &bad_key)) {
     *error = std::string("draw mission: force settings: ") + bad_key;
     return false;

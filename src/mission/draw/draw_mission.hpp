@@ -101,6 +101,7 @@ class DrawMission : public Mission {
 
   // Configuration (init).
   DrawConfig cfg_;
+  double rate_hz_ = 0.0;  // the loop's rate the mission was set up for
   StereoRig rig_;
   std::string calib_source_ = "none";
   DrawParams params_;
