@@ -44,6 +44,29 @@ Values invertSingularValues(const Values& s, const PinvPolicy& policy, PinvRepor
 
 }  // namespace
 
+template <int N>
+Eigen::Matrix<double, N, N> gramCoreFixed(const Eigen::Matrix<double, N, N>& g, const PinvPolicy& policy,
+                                          PinvReport* report) {
+  using Square = Eigen::Matrix<double, N, N>;
+  const Eigen::SelfAdjointEigenSolver<Square> es(g);
+  Values s(N);  // descending: the eigenvalues come ascending
+  for (int i = 0; i < N; ++i) s(i) = std::sqrt(std::max(es.eigenvalues()(N - 1 - i), 0.0));
+  PinvPolicy p = policy;
+  p.truncation = std::max(p.truncation, kMinTruncation);
+  const Values inv = invertSingularValues(s, p, report);
+  Eigen::Matrix<double, N, 1> scale;  // ascending, as the eigenvectors
+  for (int i = 0; i < N; ++i) scale(N - 1 - i) = inv(i) > 0.0 ? inv(i) / s(i) : 0.0;
+  Square core = (es.eigenvectors() * scale.asDiagonal()).lazyProduct(es.eigenvectors().transpose());
+  return core;
+}
+
+template Eigen::Matrix<double, 1, 1> gramCoreFixed<1>(const Eigen::Matrix<double, 1, 1>&, const PinvPolicy&, PinvReport*);
+template Eigen::Matrix<double, 2, 2> gramCoreFixed<2>(const Eigen::Matrix<double, 2, 2>&, const PinvPolicy&, PinvReport*);
+template Eigen::Matrix<double, 3, 3> gramCoreFixed<3>(const Eigen::Matrix<double, 3, 3>&, const PinvPolicy&, PinvReport*);
+template Eigen::Matrix<double, 4, 4> gramCoreFixed<4>(const Eigen::Matrix<double, 4, 4>&, const PinvPolicy&, PinvReport*);
+template Eigen::Matrix<double, 5, 5> gramCoreFixed<5>(const Eigen::Matrix<double, 5, 5>&, const PinvPolicy&, PinvReport*);
+template Eigen::Matrix<double, 6, 6> gramCoreFixed<6>(const Eigen::Matrix<double, 6, 6>&, const PinvPolicy&, PinvReport*);
+
 Gram gramCore(const Gram& g, const PinvPolicy& policy, PinvReport* report) {
   const Eigen::SelfAdjointEigenSolver<Gram> es(g);
   const Eigen::Index n = g.rows();

@@ -230,6 +230,39 @@ TEST(Pinv, WideBoundedMatchesCompleteOrthogonalDecomposition) {
   }
 }
 
+// The tall path's fixed-size Gram solver against the bounded-dynamic one it replaced, on the
+// servo's shapes (16 x C, C = 2, 3, 4, 6), well and badly conditioned, with the damping rule on:
+// the same pseudo-inverse and the same report.
+template <int C>
+void expectFixedGramMatchesDynamic(test::Rng* rng) {
+  PinvPolicy pol;
+  pol.truncation = 1e-4;
+  pol.damping_start = 0.05;
+  pol.max_damping = 0.02;
+  for (int i = 0; i < 200; ++i) {
+    Eigen::Matrix<double, 16, C> a;
+    for (int k = 0; k < a.size(); ++k) a.data()[k] = rng->normal();
+    if (i % 2 == 1) a.col(C - 1) = a.col(0) * (1.0 + 1e-3 * rng->normal()) + 1e-3 * a.col(C - 1);  // near-singular
+    PinvReport fixed_rep, dyn_rep;
+    const Eigen::Matrix<double, C, C> g = a.transpose() * a;
+    const Eigen::Matrix<double, C, C> fixed = detail::gramCoreFixed<C>(g, pol, &fixed_rep);
+    const detail::Gram dyn = detail::gramCore(detail::Gram(g), pol, &dyn_rep);
+    EXPECT_LT((Eigen::MatrixXd(fixed) - Eigen::MatrixXd(dyn)).norm(), 1e-9 * (1.0 + Eigen::MatrixXd(dyn).norm()));
+    EXPECT_EQ(fixed_rep.rank, dyn_rep.rank);
+    EXPECT_EQ(fixed_rep.damped, dyn_rep.damped);
+    EXPECT_NEAR(fixed_rep.sigma_max, dyn_rep.sigma_max, 1e-12 * dyn_rep.sigma_max);
+    EXPECT_NEAR(fixed_rep.sigma_min, dyn_rep.sigma_min, 1e-7 * dyn_rep.sigma_max);
+  }
+}
+
+TEST(Pinv, FixedGramSolverMatchesTheBoundedDynamicOne) {
+  test::Rng rng(11);
+  expectFixedGramMatchesDynamic<2>(&rng);
+  expectFixedGramMatchesDynamic<3>(&rng);
+  expectFixedGramMatchesDynamic<4>(&rng);
+  expectFixedGramMatchesDynamic<6>(&rng);
+}
+
 TEST(Pinv, TruncatesAndDampsByTheStatedRule) {
   // A diagonal matrix makes the rule visible singular value by singular value.
   Eigen::Matrix<double, 3, 3> a = Eigen::Vector3d(2.0, 0.05, 1e-9).asDiagonal();
