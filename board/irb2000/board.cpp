@@ -63,7 +63,8 @@ int open(const BoardConfig& config, const Options& options, hal::Hal* hal, std::
     return firmware::kExitBadInput;
   }
   hal::CanOpenConfig cc;
-  if (!hal::canOpenConfigFromBoard(config, &cc, message)) return firmware::kExitBadInput;
+  if (!hal::canOpenConfigFromBoard(config, &cc, message) || !hal::canCycleFits(config, message))
+    return firmware::kExitBadInput;
   if (!d.can.open(jb.interface.c_str(), err, sizeof err)) {
     missing.emplace_back(err);
   } else if (d.can.txQueueLen() >= 0 && d.can.txQueueLen() < 2 * hal::CanOpenJoints::kMaxTxFramesPerCycle) {

@@ -1,5 +1,6 @@
 #include "hal/socketcan/board_joints.hpp"
 
+#include <cstdio>
 #include <numbers>
 
 namespace vgfc::hal {
@@ -32,6 +33,32 @@ bool canOpenConfigFromBoard(const hal::BoardConfig& board, CanOpenConfig* out, s
   cc.mode_timeout_ms = jb.mode_timeout_ms;
   *out = cc;
   return true;
+}
+
+int canFrameBits(int bytes) {
+  // SOF, identifier, RTR, IDE, r0, DLC, data, CRC: 34 + 8n bits exposed to stuffing (one stuff
+  // bit per 4 at worst after the first); CRC delimiter, ACK, EOF: 10; interframe space: 3.
+  const int stuffed = 34 + 8 * bytes;
+  return stuffed + (stuffed - 1) / 4 + 10 + 3;
+}
+
+int canCycleBits() { return 6 * canFrameBits(6) + canFrameBits(0) + canFrameBits(1) + 12 * canFrameBits(6); }
+
+bool canCycleFits(const hal::BoardConfig& board, std::string* error) {
+  const double bits = canCycleBits();
+  const double period_bits = static_cast<double>(board.joints.bitrate) / board.rate_hz;
+  if (bits <= kMaxCanCycleLoad * period_bits) return true;
+  const int max_rate = static_cast<int>(kMaxCanCycleLoad * board.joints.bitrate / bits);
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "board file: rate_hz %d with joints.bitrate %d: one CANopen cycle (%d frames, %.0f bit times, %.2f ms) "
+                "takes %.0f %% of the %.2f ms period, more than %.0f %%: at most rate_hz %d at this bit rate, or a bus "
+                "of at least %.0f bit/s for this rate",
+                board.rate_hz, board.joints.bitrate, 20, bits, bits / board.joints.bitrate * 1e3,
+                100.0 * bits / period_bits, 1e3 / board.rate_hz, 100.0 * kMaxCanCycleLoad, max_rate,
+                bits * board.rate_hz / kMaxCanCycleLoad);
+  *error = text;
+  return false;
 }
 
 }  // namespace vgfc::hal

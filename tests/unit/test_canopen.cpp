@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "hal/socketcan/board_joints.hpp"
 #include "hal/socketcan/canopen.hpp"
 #include "hal/socketcan/cia402.hpp"
 #include "hal/socketcan/drive_counts.hpp"
@@ -267,6 +268,33 @@ TEST(DriveCounts, HandValuesRoundingAndSaturation) {
   EXPECT_FALSE(hal::validScale({-1.0, 0}));
   EXPECT_FALSE(hal::validScale({4e8, 0}));  // a turn would not fit 32 bits
   EXPECT_FALSE(hal::validScale({std::nan(""), 0}));
+}
+
+// The worst-case frame length against the closed form 55 + 10 n bit times of CAN's
+// schedulability analysis (11-bit identifiers), and the cycle of docs/can-protocol.md against
+// its bus: 2,190 bit times fit a 4 ms cycle at 1 Mbit/s (55 %), not at 500 kbit/s, and not a
+// 1 ms cycle at any classical CAN bit rate; the refusal names the keys and the rate that fits.
+TEST(CanBusLoad, FrameAndCycleBitTimes) {
+  for (int n = 0; n <= 8; ++n) EXPECT_EQ(hal::canFrameBits(n), 55 + 10 * n) << n << " bytes";
+  EXPECT_EQ(hal::canCycleBits(), 6 * 115 + 55 + 65 + 12 * 115);
+  hal::BoardConfig b;
+  b.joints.bitrate = 1000000;
+  std::string err;
+  b.rate_hz = 250;
+  EXPECT_TRUE(hal::canCycleFits(b, &err)) << err;
+  b.rate_hz = 365;
+  EXPECT_TRUE(hal::canCycleFits(b, &err)) << err;
+  b.rate_hz = 366;
+  EXPECT_FALSE(hal::canCycleFits(b, &err));
+  b.rate_hz = 1000;
+  ASSERT_FALSE(hal::canCycleFits(b, &err));
+  EXPECT_NE(err.find("rate_hz 1000 with joints.bitrate 1000000"), std::string::npos) << err;
+  EXPECT_NE(err.find("at most rate_hz 365"), std::string::npos) << err;
+  EXPECT_NE(err.find("2737500 bit/s"), std::string::npos) << err;
+  b.rate_hz = 250;
+  b.joints.bitrate = 500000;
+  EXPECT_FALSE(hal::canCycleFits(b, &err));
+  EXPECT_NE(err.find("at most rate_hz 182"), std::string::npos) << err;
 }
 
 }  // namespace
