@@ -1,5 +1,6 @@
 #include "math/pinv.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -48,12 +49,27 @@ template <int N>
 Eigen::Matrix<double, N, N> gramCoreFixed(const Eigen::Matrix<double, N, N>& g, const PinvPolicy& policy,
                                           PinvReport* report) {
   using Square = Eigen::Matrix<double, N, N>;
-  const Eigen::SelfAdjointEigenSolver<Square> es(g);
+  // The singular values first (the eigenvalues alone: about half the work of the vectors).
+  Eigen::SelfAdjointEigenSolver<Square> es(g, Eigen::EigenvaluesOnly);
   Values s(N);  // descending: the eigenvalues come ascending
   for (int i = 0; i < N; ++i) s(i) = std::sqrt(std::max(es.eigenvalues()(N - 1 - i), 0.0));
   PinvPolicy p = policy;
   p.truncation = std::max(p.truncation, kMinTruncation);
-  const Values inv = invertSingularValues(s, p, report);
+  PinvReport rep;
+  const Values inv = invertSingularValues(s, p, &rep);
+  if (report != nullptr) *report = rep;
+  // Every singular value kept and none damped: the core V S^-2 V^T is G^-1, by Cholesky. Only
+  // while G is well conditioned (s_max / s_min <= kCloseFormCondition, G's condition the square),
+  // where both ways agree to rounding; otherwise, and for the rule's other cases, the vectors.
+  constexpr double kCloseFormCondition = 1e4;
+  if (rep.rank == N && !rep.damped && rep.condition <= kCloseFormCondition) {
+    const Eigen::LLT<Square> llt(g);
+    if (llt.info() == Eigen::Success) {
+      Square core = llt.solve(Square::Identity());
+      return core;
+    }
+  }
+  es.compute(g);
   Eigen::Matrix<double, N, 1> scale;  // ascending, as the eigenvectors
   for (int i = 0; i < N; ++i) scale(N - 1 - i) = inv(i) > 0.0 ? inv(i) / s(i) : 0.0;
   Square core = (es.eigenvectors() * scale.asDiagonal()).lazyProduct(es.eigenvectors().transpose());

@@ -133,90 +133,144 @@ ArmConfiguration Irb2000::configuration(const Joints& q) const {
   return a;
 }
 
-IkStatus Irb2000::inverseAll(const Pose& t_b_g, IkSolutions* out, const Joints& q_near) const {
-  out->clear();
-  if (!isRigid(t_b_g) || !q_near.allFinite()) return IkStatus::kInvalidInput;
-  const Irb2000Geometry& g = geometry_;
+namespace {
 
-  const Pose t_b_f = t_b_g * t_g_flange_;
-  const Mat3& r_b_f = t_b_f.linear();
-  Mat3 r_b_6;  // the inverse of the column shuffle in forward()
-  r_b_6.col(0) = r_b_f.col(2);
-  r_b_6.col(1) = r_b_f.col(1);
-  r_b_6.col(2) = -r_b_f.col(0);
-  const Vec3 w = t_b_f.translation() - g.d6_m * r_b_6.col(0);
+// The closed-form branches of the IK, one implementation for inverseAll() (every branch) and
+// inverse() (the nearest one). Each branch's joints are computed by the same expressions either
+// way, so both give the same numbers. With `prune` set, a branch is abandoned as soon as the
+// joints it has so far (each already at its representative nearest q_near) are farther from
+// q_near, in jointDistance()'s metric, than the nearest solution within the limits found so
+// far: it cannot be the nearest. The alternatives at each level are visited nearest first, so
+// the branch q_near is in usually comes first and the other seven stop after a joint or three.
+struct IkWalk {
+  const Irb2000Geometry& g;
+  const JointLimits& limits;
+  const Pose& t_g_flange;
+  double forearm_m, forearm_rad;
+  const Joints& q_near;
+  bool prune;
+  IkSolutions* all;  // every branch (prune off), or null
+  Joints best = Joints::Zero();
+  double best_d2 = HUGE_VAL;  // squared distance of the nearest within the limits
+  bool any_solution = false, any_within = false;
 
-  // The robot's own body: below the mounting plane, or inside the base column.
-  const auto in_body = [&](const Vec3& p) {
-    return p.z() < 0.0 || (p.z() < g.d1_m && std::hypot(p.x(), p.y()) < g.column_radius_m);
-  };
-  if (in_body(t_b_g.translation()) || in_body(w)) return IkStatus::kUnreachable;
+  double term(double q, int i) const {
+    const double d = (q - q_near(i)) / limits.max_speed_rad_s(i);
+    return d * d;
+  }
+  bool cut(double partial_d2) const { return prune && partial_d2 >= best_d2; }
+  double wrap(double q, int i) const { return wrapNear(q, q_near(i), limits.min_rad(i), limits.max_rad(i)); }
 
-  const double r_xy = std::hypot(w.x(), w.y());
-  const double a2 = g.a2_m, dd = forearm_m_, beta = forearm_rad_;
-  bool any_within = false;
-  for (int shoulder = 0; shoulder < 2; ++shoulder) {
-    const bool back = shoulder == 1;
-    double q1 = r_xy < kShoulderSingularTol_m ? q_near(0) : std::atan2(w.y(), w.x());
-    if (back) q1 += kPi;
-    const double rho = (back ? -r_xy : r_xy) - g.a1_m;
-    const double h = w.z() - g.d1_m;
-    // Law of cosines at the elbow: sin(beta - q3) = s.
-    double s = (rho * rho + h * h - a2 * a2 - dd * dd) / (2.0 * a2 * dd);
-    if (std::abs(s) > 1.0 + kReachTol) continue;
-    s = std::clamp(s, -1.0, 1.0);
-    const double ce = std::sqrt(std::max(0.0, 1.0 - s * s));
-    const double c1 = std::cos(q1), s1 = std::sin(q1);
-    for (int elbow = 0; elbow < 2; ++elbow) {
-      const bool down = elbow == 1;
-      const double q3 = beta - std::atan2(s, down ? -ce : ce);
-      const double gamma = q3 - beta;
-      const double a = a2 - dd * std::sin(gamma), b = dd * std::cos(gamma);
-      const double q2 = std::atan2(a * rho - b * h, a * h + b * rho);
-      // The spherical wrist: R_3_6 = Rx(q4) Ry(q5) Rx(q6).
-      const double phi = q2 + q3;
-      const Mat3 r_b_3 = rotZ(c1, s1) * rotY(std::cos(phi), std::sin(phi));
-      const Mat3 m = r_b_3.transpose() * r_b_6;
-      const double sin5 = std::hypot(m(1, 0), m(2, 0));
-      const double q4_base = sin5 < kWristSingularTol ? q_near(3) : std::atan2(m(1, 0), -m(2, 0));
-      for (int wrist = 0; wrist < 2; ++wrist) {
-        const bool flipped = wrist == 1;
-        const double q4 = q4_base + (flipped ? kPi : 0.0);
-        // q5 and q6 from what remains once q4 (then q5) is taken out, so every solution
-        // reproduces the target exactly whatever q4 is (also near q5 = 0).
-        const Mat3 n1 = rotX(std::cos(q4), -std::sin(q4)) * m;
-        const double q5 = std::atan2(-n1(2, 0), n1(0, 0));
-        const Mat3 n2 = rotY(std::cos(q5), -std::sin(q5)) * n1;
-        const double q6 = std::atan2(n2(2, 1) - n2(1, 2), n2(1, 1) + n2(2, 2));
+  IkStatus run(const Pose& t_b_g, const Irb2000& robot) {
+    if (!isRigid(t_b_g) || !q_near.allFinite()) return IkStatus::kInvalidInput;
+    const Pose t_b_f = t_b_g * t_g_flange;
+    const Mat3& r_b_f = t_b_f.linear();
+    Mat3 r_b_6;  // the inverse of the column shuffle in forward()
+    r_b_6.col(0) = r_b_f.col(2);
+    r_b_6.col(1) = r_b_f.col(1);
+    r_b_6.col(2) = -r_b_f.col(0);
+    const Vec3 w = t_b_f.translation() - g.d6_m * r_b_6.col(0);
 
-        Joints q;
-        q << q1, q2, q3, q4, q5, q6;
-        for (int i = 0; i < 6; ++i) q(i) = wrapNear(q(i), q_near(i), limits_.min_rad(i), limits_.max_rad(i));
-        const IkSolution sol{q, ArmConfiguration{back, down, flipped}, withinLimits(q)};
-        out->push_back(sol);  // eight branches, eight places
-        any_within = any_within || sol.within_limits;
+    // The robot's own body: below the mounting plane, or inside the base column.
+    const auto in_body = [&](const Vec3& p) {
+      return p.z() < 0.0 || (p.z() < g.d1_m && std::hypot(p.x(), p.y()) < g.column_radius_m);
+    };
+    if (in_body(t_b_g.translation()) || in_body(w)) return IkStatus::kUnreachable;
+
+    const double r_xy = std::hypot(w.x(), w.y());
+    const double a2 = g.a2_m, dd = forearm_m, beta = forearm_rad;
+    const double q1_front = r_xy < kShoulderSingularTol_m ? q_near(0) : std::atan2(w.y(), w.x());
+    // Shoulder: front (0) and back (1), the one nearer q_near first (when pruning).
+    double q1w[2] = {wrap(q1_front, 0), wrap(q1_front + kPi, 0)};
+    int order1[2] = {0, 1};
+    if (prune && term(q1w[1], 0) < term(q1w[0], 0)) std::swap(order1[0], order1[1]);
+    for (const int shoulder : order1) {
+      const bool back = shoulder == 1;
+      const double q1 = q1_front + (back ? kPi : 0.0);
+      const double d1 = term(q1w[shoulder], 0);
+      if (cut(d1)) continue;
+      const double rho = (back ? -r_xy : r_xy) - g.a1_m;
+      const double h = w.z() - g.d1_m;
+      // Law of cosines at the elbow: sin(beta - q3) = s.
+      double s = (rho * rho + h * h - a2 * a2 - dd * dd) / (2.0 * a2 * dd);
+      if (std::abs(s) > 1.0 + kReachTol) continue;
+      any_solution = true;
+      s = std::clamp(s, -1.0, 1.0);
+      const double ce = std::sqrt(std::max(0.0, 1.0 - s * s));
+      const double c1 = std::cos(q1), s1 = std::sin(q1);
+      double q3r[2], q3w[2];
+      for (int e = 0; e < 2; ++e) {
+        q3r[e] = beta - std::atan2(s, e == 1 ? -ce : ce);
+        q3w[e] = wrap(q3r[e], 2);
+      }
+      int order3[2] = {0, 1};
+      if (prune && term(q3w[1], 2) < term(q3w[0], 2)) std::swap(order3[0], order3[1]);
+      for (const int elbow : order3) {
+        const bool down = elbow == 1;
+        const double q3 = q3r[elbow];
+        const double d13 = d1 + term(q3w[elbow], 2);
+        if (cut(d13)) continue;
+        const double gamma = q3 - beta;
+        const double a = a2 - dd * std::sin(gamma), b = dd * std::cos(gamma);
+        const double q2 = std::atan2(a * rho - b * h, a * h + b * rho);
+        const double q2w = wrap(q2, 1);
+        const double d123 = d13 + term(q2w, 1);
+        if (cut(d123)) continue;
+        // The spherical wrist: R_3_6 = Rx(q4) Ry(q5) Rx(q6).
+        const double phi = q2 + q3;
+        const Mat3 r_b_3 = rotZ(c1, s1) * rotY(std::cos(phi), std::sin(phi));
+        const Mat3 m = r_b_3.transpose() * r_b_6;
+        const double sin5 = std::hypot(m(1, 0), m(2, 0));
+        const double q4_base = sin5 < kWristSingularTol ? q_near(3) : std::atan2(m(1, 0), -m(2, 0));
+        double q4w[2] = {wrap(q4_base, 3), wrap(q4_base + kPi, 3)};
+        int order4[2] = {0, 1};
+        if (prune && term(q4w[1], 3) < term(q4w[0], 3)) std::swap(order4[0], order4[1]);
+        for (const int wrist : order4) {
+          const bool flipped = wrist == 1;
+          const double d1234 = d123 + term(q4w[wrist], 3);
+          if (cut(d1234)) continue;
+          const double q4 = q4_base + (flipped ? kPi : 0.0);
+          // q5 and q6 from what remains once q4 (then q5) is taken out, so every solution
+          // reproduces the target exactly whatever q4 is (also near q5 = 0).
+          const Mat3 n1 = rotX(std::cos(q4), -std::sin(q4)) * m;
+          const double q5 = std::atan2(-n1(2, 0), n1(0, 0));
+          const Mat3 n2 = rotY(std::cos(q5), -std::sin(q5)) * n1;
+          const double q6 = std::atan2(n2(2, 1) - n2(1, 2), n2(1, 1) + n2(2, 2));
+
+          Joints q;
+          q << q1w[shoulder], q2w, q3w[elbow], q4w[wrist], wrap(q5, 4), wrap(q6, 5);
+          const bool within = robot.withinLimits(q);
+          if (all != nullptr) all->push_back(IkSolution{q, ArmConfiguration{back, down, flipped}, within});
+          if (!within) continue;
+          any_within = true;
+          const double d2 = d1234 + term(q(4), 4) + term(q(5), 5);
+          if (d2 < best_d2) {
+            best_d2 = d2;
+            best = q;
+          }
+        }
       }
     }
+    if (!any_solution) return IkStatus::kUnreachable;
+    return any_within ? IkStatus::kOk : IkStatus::kOutsideLimits;
   }
-  if (out->empty()) return IkStatus::kUnreachable;
-  return any_within ? IkStatus::kOk : IkStatus::kOutsideLimits;
+};
+
+}  // namespace
+
+IkStatus Irb2000::inverseAll(const Pose& t_b_g, IkSolutions* out, const Joints& q_near) const {
+  out->clear();
+  IkWalk walk{geometry_, limits_, t_g_flange_, forearm_m_, forearm_rad_, q_near, false, out};
+  const IkStatus status = walk.run(t_b_g, *this);
+  if (status != IkStatus::kOk && status != IkStatus::kOutsideLimits) out->clear();
+  return status;
 }
 
 IkStatus Irb2000::inverse(const Pose& t_b_g, const Joints& q_near, Joints* q_out) const {
-  IkSolutions sols;
-  const IkStatus status = inverseAll(t_b_g, &sols, q_near);
+  IkWalk walk{geometry_, limits_, t_g_flange_, forearm_m_, forearm_rad_, q_near, true, nullptr};
+  const IkStatus status = walk.run(t_b_g, *this);
   if (status != IkStatus::kOk) return status;
-  int best = -1;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < sols.size(); ++k) {
-    if (!sols[k].within_limits) continue;
-    const double d = jointDistance(sols[k].q, q_near);
-    if (d < best_d) {
-      best_d = d;
-      best = k;
-    }
-  }
-  *q_out = sols[best].q;  // kOk guarantees one within the limits
+  *q_out = walk.best;  // kOk: one within the limits
   return IkStatus::kOk;
 }
 

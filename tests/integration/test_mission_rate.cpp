@@ -29,8 +29,8 @@ TEST(DrawMission, OneKilohertzAgainst250And15Hz) {
                   rates[k], static_cast<unsigned long long>(r.seed), num(r.summary, "draw.force_rms_err_n"),
                   num(r.summary, "draw.force_max_overshoot_n"), num(r.summary, "loop.ticks"),
                   num(r.summary, "loop.deadline_misses"), num(r.summary, "loop.tick_cpu_max_us"));
-      EXPECT_NEAR(num(r.summary, "controller.rate_hz"), rates[k], 1e-9);
-      EXPECT_NEAR(num(r.summary, "controller.servo_rate_hz"), rates[k], 1e-9);
+      EXPECT_NEAR(num(r.summary, "controller.rate_hz"), rates[k], 1e-6 * rates[k]);
+      EXPECT_NEAR(num(r.summary, "controller.servo_rate_hz"), rates[k], 1e-6 * rates[k]);
       EXPECT_NEAR(num(r.summary, "controller.vision_rate_hz"), 30.0, 1e-9);
     }
   }

@@ -181,6 +181,46 @@ void roundTrip(const Irb2000& robot, int n, unsigned seed) {
 
 TEST(Irb2000, ForwardInverseRoundTrip10000) { roundTrip(Irb2000(), 10000, 202); }
 
+// inverse() abandons a branch once its first joints are already farther from q_near than the
+// nearest solution so far; it must still return exactly the brute-force nearest of inverseAll()
+// within the limits, and the same status: for q_near near the generating joints (the servo's
+// case), anywhere in the joint space, and near the wrist, elbow and shoulder singularities.
+TEST(Irb2000, InverseIsTheNearestOfAllSolutions) {
+  const Irb2000 robot;
+  test::Rng rng(303);
+  int compared = 0;
+  for (int i = 0; i < 20000; ++i) {
+    Joints q = randomReachableJoints(rng, robot);
+    if (i % 8 == 1) q(4) = rng.uniform(-1e-3, 1e-3);                    // the wrist singularity
+    if (i % 8 == 2) q(2) = std::atan2(robot.geometry().a3_m, robot.geometry().d4_m) + rng.uniform(-1e-3, 1e-3);  // elbow
+    const Pose t = robot.forward(q);
+    Joints q_near = q;
+    const double spread = i % 3 == 0 ? 0.01 : i % 3 == 1 ? 0.5 : 3.0;
+    for (int j = 0; j < 6; ++j) q_near(j) += rng.uniform(-spread, spread);
+    if (i % 4 == 3) q_near = randomJoints(rng, robot.limits());
+    IkSolutions sols;
+    const IkStatus all = robot.inverseAll(t, &sols, q_near);
+    Joints q_out = Joints::Constant(7.0);
+    const IkStatus one = robot.inverse(t, q_near, &q_out);
+    ASSERT_EQ(one, all) << q.transpose();
+    if (all != IkStatus::kOk) continue;
+    double best = HUGE_VAL;
+    Joints q_best;
+    for (int k = 0; k < sols.size(); ++k) {
+      if (!sols[k].within_limits) continue;
+      const double d = robot.jointDistance(sols[k].q, q_near);
+      if (d < best) {
+        best = d;
+        q_best = sols[k].q;
+      }
+    }
+    EXPECT_NEAR(robot.jointDistance(q_out, q_near), best, 1e-12) << q.transpose();
+    EXPECT_LT((q_out - q_best).cwiseAbs().maxCoeff(), 1e-12) << q.transpose() << "\n" << q_out.transpose();
+    ++compared;
+  }
+  EXPECT_GT(compared, 19000);
+}
+
 TEST(Irb2000, ForwardInverseRoundTripWithShoulderOffsetAndTool) {
   test::Rng rng(203);
   Irb2000Geometry g;
