@@ -71,7 +71,10 @@ int Firmware::init(std::string* error) {
   for (int i = 0; i < kTaskCount; ++i) {
     const TaskDef& d = kTaskDefs[i];
     const int task_rate = d.rate_hz == 0 || d.rate_hz > rate_hz ? rate_hz : d.rate_hz;
-    tasks_[static_cast<std::size_t>(i)] = TaskStats{d.name, task_rate, d.budget_us, PerfCounter{}};
+    // The table's budgets are for the 4 ms tick (they add up to 80 % of it); a shorter period
+    // shrinks them in proportion, so that they add up to the same share of every period.
+    const int budget_us = std::max(1, static_cast<int>(std::lround(d.budget_us * std::min(1.0, period_s_ / kBudgetPeriod_s))));
+    tasks_[static_cast<std::size_t>(i)] = TaskStats{d.name, task_rate, budget_us, PerfCounter{}};
     dividers_[static_cast<std::size_t>(i)] = std::max(1, static_cast<int>(std::lround(double(rate_hz) / task_rate)));
   }
   applyParams();

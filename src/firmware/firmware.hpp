@@ -120,6 +120,8 @@ struct TaskStats {
 };
 
 constexpr int kTaskCount = 8;
+// The period the task table's budgets are written for (250 Hz); see Firmware::init.
+constexpr double kBudgetPeriod_s = 0.004;
 constexpr std::size_t kTelemetryCapacity = 4096;
 constexpr int kLastRecords = 64;
 

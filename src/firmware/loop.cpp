@@ -18,7 +18,8 @@ namespace vgfc::firmware {
 using safety::Action;
 using safety::FaultKind;
 
-// The task table: name, rate (0: every tick), time budget.
+// The task table: name, rate (0: every tick), time budget at the 4 ms tick (kBudgetPeriod_s;
+// scaled to a shorter period at init).
 const Firmware::TaskDef Firmware::kTaskDefs[kTaskCount] = {
     {"sense", 0, 300, &Firmware::taskSense},
     {"cameras", 0, 800, &Firmware::taskCameras},
@@ -150,7 +151,8 @@ void Firmware::tick() {
     if (tick_ % static_cast<std::uint64_t>(dividers_[static_cast<std::size_t>(i)]) != 0 && !forced) continue;
     const std::int64_t t0 = perfNowNs();
     (this->*kTaskDefs[i].run)();
-    tasks_[static_cast<std::size_t>(i)].perf.add(perfNowNs() - t0, kTaskDefs[i].budget_us * 1000LL);
+    TaskStats& task = tasks_[static_cast<std::size_t>(i)];
+    task.perf.add(perfNowNs() - t0, task.budget_us * 1000LL);
   }
   if (config_.simulation != nullptr)
     config_.simulation->on_phase(phase_ == Phase::kRunning && mission_out_.phase != nullptr ? mission_out_.phase : "");
