@@ -3,13 +3,30 @@
 // At 1 kHz every run completes within the default cell's bounds with no deadline missed: on the
 // simulated clock a miss is a tick whose own CPU time exceeds the 1 ms period (the loop's budget
 // check, loop.budget_misses), and no allocation after the seal; summary.json's controller record
-// names the rates. The force's RMS error and overshoot at each rate are printed side by side for
-// the results' table.
+// names the rates; the overshoot is at most the 1 kHz loop's target of 0.1 N. The force's RMS
+// error and overshoot at each rate, over the draw phase and from 1 s into it (after the
+// touch-down's rise), are printed side by side for the results' table.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
 
 #include "support/mission_run.hpp"
 
 using namespace vgfc::test;
+
+namespace {
+// The true force when the draw phase began (the contact detected).
+double contactSeenAt(const MissionRun& r, const std::map<std::string, std::vector<double>>& tf) {
+  const double t = num(r.summary, "mission_draw.phases.draw.start_s");
+  const std::vector<double>& ts = tf.at("t_s");
+  std::size_t j = 0;
+  while (j + 1 < ts.size() && ts[j] < t) ++j;
+  return tf.at("true_force_n")[j];
+}
+}  // namespace
 
 TEST(DrawMission, OneKilohertzAgainst250And15Hz) {
   ASSERT_EQ(access(kFirmware.c_str(), X_OK), 0) << kFirmware << " is not built (make all)";
@@ -24,11 +41,28 @@ TEST(DrawMission, OneKilohertzAgainst250And15Hz) {
     for (std::size_t i = 3 * k; i < 3 * k + 3; ++i) {
       const MissionRun& r = runs[i];
       ASSERT_EQ(r.exit_code, 0) << r.scene << " seed " << r.seed << "\n" << r.log;
-      std::printf("[rate] %4.0f Hz seed %llu: force RMS %.3f N, overshoot %.3f N, ticks %.0f, deadline misses %.0f, "
-                  "tick CPU max %.0f us\n",
+      // The draw phase begins at the contact's detection, on the touch-down's rise to F_r; the
+      // true force from 1 s into it on shows the drawing itself.
+      const auto tf = readCsv(r.dir + "/true_force.csv");
+      const double t0 = num(r.summary, "mission_draw.phases.draw.start_s") + 1.0;
+      const double t1 = num(r.summary, "mission_draw.phases.draw.end_s");
+      const double f_ref = num(r.summary, "draw.force_ref_n");
+      double sq = 0.0, peak = -1e9;
+      std::size_t n = 0;
+      for (std::size_t j = 0; j < tf.at("t_s").size(); ++j) {
+        const double t = tf.at("t_s")[j], f = tf.at("true_force_n")[j];
+        if (t < t0 || t > t1) continue;
+        sq += (f - f_ref) * (f - f_ref);
+        peak = std::max(peak, f - f_ref);
+        ++n;
+      }
+      ASSERT_GT(n, 1000u);
+      std::printf("[rate] %4.0f Hz seed %llu: force RMS %.3f N, overshoot %.3f N; from 1 s into the draw: RMS %.3f N, "
+                  "overshoot %.3f N; contact seen at %.3f N; ticks %.0f, deadline misses %.0f, tick CPU max %.0f us\n",
                   rates[k], static_cast<unsigned long long>(r.seed), num(r.summary, "draw.force_rms_err_n"),
-                  num(r.summary, "draw.force_max_overshoot_n"), num(r.summary, "loop.ticks"),
-                  num(r.summary, "loop.deadline_misses"), num(r.summary, "loop.tick_cpu_max_us"));
+                  num(r.summary, "draw.force_max_overshoot_n"), std::sqrt(sq / static_cast<double>(n)), peak,
+                  contactSeenAt(r, tf), num(r.summary, "loop.ticks"), num(r.summary, "loop.deadline_misses"),
+                  num(r.summary, "loop.tick_cpu_max_us"));
       EXPECT_NEAR(num(r.summary, "controller.rate_hz"), rates[k], 1e-6 * rates[k]);
       EXPECT_NEAR(num(r.summary, "controller.servo_rate_hz"), rates[k], 1e-6 * rates[k]);
       EXPECT_NEAR(num(r.summary, "controller.vision_rate_hz"), 30.0, 1e-9);
@@ -38,6 +72,7 @@ TEST(DrawMission, OneKilohertzAgainst250And15Hz) {
     const MissionRun& r = runs[i];
     printRun("1khz", r);
     expectCompleted(r, Bounds{}, "1khz");
+    EXPECT_LE(num(r.summary, "draw.force_max_overshoot_n"), 0.1);  // the 1 kHz loop's target
     EXPECT_EQ(num(r.summary, "loop.deadline_misses"), 0.0);
     EXPECT_EQ(num(r.summary, "loop.budget_misses"), 0.0);
     EXPECT_LT(num(r.summary, "loop.tick_cpu_max_us"), 1000.0);
