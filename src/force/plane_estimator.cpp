@@ -150,6 +150,26 @@ RowResult PlaneEstimator::addContactRow(const Vec3& tool_b, double force_n, doub
   return update(phi, y, sigma, true);
 }
 
+void HeldContactRows::add(const Vec3& tool_b, double force_n, double force_sigma_n) {
+  if (!tool_b.allFinite() || !std::isfinite(force_n) || !std::isfinite(force_sigma_n)) return;
+  ++n;
+  tool_sum_b += tool_b;
+  force_sum_n += force_n;
+  force_var_sum += force_sigma_n * force_sigma_n;
+}
+
+RowResult PlaneEstimator::addHeldContactRows(const HeldContactRows& rows, double stiffness_n_per_m) {
+  if (rows.n <= 0 || !(stiffness_n_per_m > 0.0)) return RowResult::kSkipped;
+  const double n = static_cast<double>(rows.n);
+  const Vec3 tool = rows.tool_sum_b / n;
+  const Vec3 phi(tool.x() - centre_.x(), tool.y() - centre_.y(), 1.0);
+  const double y = tool.z() + rows.force_sum_n / n / stiffness_n_per_m;
+  // Each row's variance (force noise over k_z, the model error) summed, over n^2: the mean's.
+  const double k2 = stiffness_n_per_m * stiffness_n_per_m;
+  const double variance = (rows.force_var_sum / k2 + n * s_.contact_sigma_m * s_.contact_sigma_m) / (n * n);
+  return update(phi, y, std::sqrt(variance), true);
+}
+
 RowResult PlaneEstimator::addVisionRow(const Vec3& offset_b, double noise_m) {
   if (!offset_b.allFinite() || !std::isfinite(noise_m)) return RowResult::kSkipped;
   const double length = offset_b.norm();
@@ -185,47 +205,6 @@ double PlaneEstimator::slopeSigma() const {
   const double mean = 0.5 * (a + c);
   const double half_gap = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
   return std::sqrt(std::max(0.0, mean + half_gap));
-}
-
-void StiffnessEstimator::reset(double nominal_n_per_m) {
-  nominal_ = nominal_n_per_m;
-  referenced_ = false;
-  theta_ = Vec2(nominal_n_per_m, 0.0);
-  const double sk = s_.prior_relative_sigma * nominal_n_per_m;
-  const double sc = nominal_n_per_m * 0.01;  // the force at the reference: within 1 cm of depth
-  p_ = Vec2(sk * sk, sc * sc).asDiagonal();
-}
-
-void StiffnessEstimator::touchDown(const Vec3& tool_b) {
-  reference_ = tool_b;
-  referenced_ = true;
-  // A fresh intercept: the force at the new reference is unknown (within 1 cm of depth).
-  const double sc = nominal_ * 0.01;
-  theta_(1) = 0.0;
-  p_(0, 1) = p_(1, 0) = 0.0;
-  p_(1, 1) = sc * sc;
-}
-
-void StiffnessEstimator::addRow(const Vec3& tool_b, double force_n, double force_sigma_n) {
-  if (!referenced_ || !tool_b.allFinite() || !std::isfinite(force_n)) return;
-  if ((tool_b.head<2>() - reference_.head<2>()).norm() > s_.radius_m) return;
-  const Vec2 phi(reference_.z() - tool_b.z(), 1.0);
-  const double sigma = std::max(force_sigma_n, 0.01);
-  const Vec2 pphi = p_ * phi;
-  const double s = phi.dot(pphi) + sigma * sigma;
-  const Vec2 k = pphi / s;
-  theta_ += k * (force_n - phi.dot(theta_));
-  p_ -= k * pphi.transpose();
-  p_ = 0.5 * (p_ + p_.transpose());
-}
-
-double StiffnessEstimator::relativeSigma() const {
-  return theta_(0) > 0.0 ? std::sqrt(std::max(0.0, p_(0, 0))) / theta_(0) : HUGE_VAL;
-}
-
-double StiffnessEstimator::stiffness() const {
-  if (!(relativeSigma() < s_.use_below_relative_sigma)) return nominal_;
-  return std::clamp(theta_(0), s_.min_relative * nominal_, s_.max_relative * nominal_);
 }
 
 }  // namespace vgfc::force

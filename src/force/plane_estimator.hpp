@@ -1,5 +1,5 @@
-// On-line estimate of the board plane (thesis 2.50-2.51) and, optionally, of the contact
-// stiffness k_z (section 2.4: "could also be estimated online").
+// On-line estimate of the board plane (thesis 2.50-2.51); the contact stiffness k_z its
+// contact rows need is force/stiffness_estimator.hpp.
 //
 // Recursive least squares on two kinds of scalar rows, each weighted by its noise:
 //   (2.50) contact:  Z_m + F / k_z = p1 X_m + p2 Y_m + p4      (tool point from the kinematics,
@@ -62,6 +62,21 @@ bool planePriorFromPoints(const Vec3* points_b, int n, double sigma_z_m, PlanePr
 
 enum class RowResult { kUsed, kOutlier, kSkipped };
 
+// (2.50) rows kept as sums until the k_z they need is known (the pen held on its first dot while
+// the stiffness is probed): their mean is itself a (2.50) row, exactly (a row is linear in the
+// tool point and the force), at the mean tool point, with the mean force over the k_z of the
+// time it is taken and the noise of a mean of n rows, the weight of the n rows taken one by one.
+// Rows at one place give the board's height there: beside the rows of the lines that start
+// and end elsewhere, they are what pins the slope across them.
+struct HeldContactRows {
+  long n = 0;
+  Vec3 tool_sum_b = Vec3::Zero();
+  double force_sum_n = 0.0;
+  double force_var_sum = 0.0;  // the rows' force noise variances (N^2)
+  void add(const Vec3& tool_b, double force_n, double force_sigma_n);
+  void clear() { *this = HeldContactRows{}; }
+};
+
 class PlaneEstimator {
  public:
   PlaneEstimator(const PlaneEstimatorSettings& settings, double period_s);
@@ -73,6 +88,12 @@ class PlaneEstimator {
   // the stiffness k_z used and the force noise sigma.
   RowResult addContactRow(const Vec3& tool_b, double force_n, double stiffness_n_per_m,
                           double force_sigma_n);
+  // The mean of held rows (above) as one (2.50) row with the stiffness known now; skipped when
+  // empty.
+  RowResult addHeldContactRows(const HeldContactRows& rows, double stiffness_n_per_m);
+  // Every contact row taken so far moved by dz (m) along Z: a new k_z for rows at one force
+  // F_r moves them all by F_r d(1/k_z), which moves the plane's height only.
+  void shiftHeight(double dz_m) { theta_(2) += dz_m; }
   // A (2.51) row from the unconstrained 3-DOF vision offset d = [J^3_v]^+ (y_r - y) (or any
   // vector along it, e.g. the screw K_v d; base axes) whose components have the noise noise_m:
   // the row's sigma is hypot(vision_sigma_rad, noise / |d|), times sqrt(2 t_c / h) for noise
@@ -116,43 +137,6 @@ class PlaneEstimator {
   long outliers_ = 0;
   long auto_resets_ = 0;
   int contact_outlier_ticks_ = 0;
-};
-
-// The contact stiffness k_z from the contact force against the depth of the tool point below
-// the board, F = k_z d + c, d = Z0 - Z, at each touch-down: the tool's height Z0 where contact
-// was detected is the reference, c (k_z times the board's height over Z0) is a fresh unknown at
-// every touch-down, so no plane offset is needed. Rows count only within radius_m of where the
-// pen touched down, where the board's height is that of the reference: elsewhere an error in the
-// slope estimate would enter d while the force control holds F constant, and pull k_z low.
-// The force is the regressand, so its noise causes no bias. The touch-down transient (F from 0
-// to F_r while Z falls F_r / k_z) is what excites it; a prior keeps the nominal value until then.
-struct StiffnessSettings {
-  double radius_m = 0.003;
-  double prior_relative_sigma = 0.5;     // of the nominal
-  double use_below_relative_sigma = 0.15; // report the estimate once it is this good
-  double min_relative = 0.25;            // clamp to [min, max] times the nominal
-  double max_relative = 4.0;
-};
-
-class StiffnessEstimator {
- public:
-  explicit StiffnessEstimator(const StiffnessSettings& settings) : s_(settings) {}
-  void reset(double nominal_n_per_m);
-  // A touch-down at the tool point tool_b.
-  void touchDown(const Vec3& tool_b);
-  void addRow(const Vec3& tool_b, double force_n, double force_sigma_n);
-  // The estimate once it is good enough, else the nominal value.
-  double stiffness() const;
-  double estimate() const { return theta_(0); }
-  double relativeSigma() const;
-
- private:
-  StiffnessSettings s_;
-  double nominal_ = 400.0;
-  bool referenced_ = false;
-  Vec3 reference_ = Vec3::Zero();
-  Vec2 theta_ = Vec2::Zero();
-  Mat2 p_ = Mat2::Identity();
 };
 
 }  // namespace vgfc::force

@@ -1,5 +1,7 @@
 #include "mission/draw/acquire_phase.hpp"
 
+#include "mission/draw/contact_phase.hpp"
+
 #include "camera/pinhole.hpp"
 #include "cell/thesis_cell.hpp"
 #include "mission/draw/arm_motion.hpp"
@@ -21,14 +23,29 @@ void AcquirePhase::begin(DrawContext& c) {
   clock_.enter(Stage::kPark, c.t_s);
 }
 
+void AcquirePhase::useRobotLag(DrawContext& c) {
+  // The park move is the first motion: the lag its set-points and measured joints show is the
+  // force law's (the gain and the contact speed) and the trackers' (the image velocity follows
+  // the commanded one through it, 2.34).
+  const LagEstimator& lag = c.arm.lagEstimator();
+  if (!lag.identified()) return;
+  c.contact.setRobotLag(lag.lag());
+  c.tracks.setRobotLag(lag.lag());
+}
+
 void AcquirePhase::step(DrawContext& c, const TickInputs& in) {
   const double t = in.t_s;
   switch (clock_.stage()) {
     case Stage::kPark:
       if (c.arm.stepJointMove(clock_.time(t))) clock_.enter(Stage::kParkSettle, t);
+      c.arm.observeLag();
       return;
     case Stage::kParkSettle:
-      if (clock_.time(t) >= c.cfg.settle_s) clock_.enter(Stage::kScene, t);
+      c.arm.observeLag();
+      if (clock_.time(t) >= c.cfg.settle_s) {
+        useRobotLag(c);
+        clock_.enter(Stage::kScene, t);
+      }
       return;
     case Stage::kScene:
       // Both cameras' latest frames, exposed since the arm settled; a new try with every frame,

@@ -11,6 +11,8 @@ void ArmMotion::start(const Joints& q_rad, double dt_s) {
   dt_s_ = dt_s;
   q_meas_ = q_cmd_ = q_rad;
   t_meas_ = robot_->forward(q_meas_);
+  lag_.emplace(LagEstimatorSettings{}, dt_s);
+  lag_->reset(q_rad);
   gripper_closed_ = false;
   refusals_ = 0;
 }

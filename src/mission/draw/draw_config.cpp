@@ -28,6 +28,9 @@ DrawConfig defaultDrawConfig() {
   // 0.1 s: counted as correlated over that long, they help the estimate while it is unsure
   // without pulling the final slope (0.2 -> 0.05 deg at 15 Hz, where they weigh most).
   c.force.plane.vision_correlation_s = 1.0;
+  // The pen, its gripper and the board set k_z (docs/force-control.md): learnt at the first
+  // touch-down, where the pen stays on the first dot while the probe lasts.
+  c.force.estimate_stiffness = true;
   c.tip_mark_g = cell::tipMarkInGripper();
   c.tip_g = cell::penInGripper().translation();
   c.pen_in_gripper = cell::penInGripper();

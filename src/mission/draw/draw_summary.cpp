@@ -99,7 +99,17 @@ void DrawMission::summarize(nlohmann::json* summary) const {
   m["contact_losses"] = r.contact_losses;
   m["measured_force_rms_err_n"] = r.force_samples > 0 ? json(std::sqrt(r.force_err_sq / r.force_samples)) : json(nullptr);
   m["reacquired"] = {{"tip_mark", r.tip_reacquired}, {"gripper_dots", r.gripper_reacquired}};
-  m["force_gain_m_per_n_s"] = contact_.running() ? contact_.controller().settings().gain_m_per_n_s : cfg_.force.gain_m_per_n_s;
+  m["force_gain_m_per_n_s"] = contact_.running() ? contact_.controller().gain() : cfg_.force.gain_m_per_n_s;
+  const bool lag_known = arm_.lagReady() && arm_.lagEstimator().identified();
+  m["robot_lag_s"] = lag_known ? arm_.lagEstimator().lag() : cfg_.force.robot_lag_s;
+  m["robot_lag_identified"] = lag_known;
+  m["robot_lag_delay_ticks"] = lag_known ? json(arm_.lagEstimator().delayTicks()) : json(nullptr);
+  if (contact_.running()) {
+    const force::ForceController& f = contact_.controller();
+    m["stiffness_n_per_m"] = f.stiffness();
+    m["stiffness_estimated"] = f.settings().estimate_stiffness && f.stiffnessEstimator().usable();
+    m["stiffness_relative_sigma"] = f.settings().estimate_stiffness ? json(f.stiffnessEstimator().relativeSigma()) : json(nullptr);
+  }
   s["mission_draw"] = m;
   // The acquisition's overlays beside summary.json (after the loop: host code).
   if (!out_dir_.empty()) records_.acquire_view.write(out_dir_);

@@ -23,6 +23,8 @@ class FeatureTracks {
  public:
   // Init: the trackers' settings (usable: checkConfig).
   void configure(const TrackerConfig& dots, const TrackerConfig& band);
+  // The robot's lag as identified: both trackers' model time constant T of (2.34).
+  void setRobotLag(double lag_s);
   const FeatureTracker& tracker(Tracked o) const { return o == Tracked::kGripperDots ? dots_ : band_; }
 
   // Stops every track of both objects.
