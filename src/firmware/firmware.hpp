@@ -129,8 +129,8 @@ struct LoopSummary {
   std::uint64_t ticks = 0;
   double sim_time_s = 0.0;
   std::uint64_t deadline_misses = 0;
-  // Of deadline_misses, the ticks whose own work (the loop thread's CPU time) exceeded the
-  // period: on a simulated board, whose clock is not paced by the wall, the deadline check.
+  // The ticks whose own work (the loop thread's CPU time) exceeded the period: on a simulated
+  // board, whose clock is not paced by the wall, the deadline check (not in deadline_misses).
   std::uint64_t budget_misses = 0;
   double tick_cpu_max_us = 0;
   double tick_mean_us = 0, tick_max_us = 0, tick_p99_us = 0, jitter_max_us = 0, jitter_p99_us = 0;

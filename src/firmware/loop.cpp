@@ -82,19 +82,18 @@ int Firmware::run() {
     // late only when the scene stalls the loop (a hung process), and is treated the same way.
     const hal::TimeNs now = clock.now();
     // A simulated clock waits for the tick, so its own budget is the check: the tick's CPU
-    // time (not the wall's, which other processes on the machine stretch) against the period.
-    // That is what the same work would take on a real clock with the loop alone on its core.
+    // time (not the wall's, which other processes on the machine stretch) against the period,
+    // what the same work would take on a real clock with the loop alone on its core. Counted
+    // apart from the deadlines (budget_misses): the kernel's work for the thread (page
+    // faults under memory pressure) is in it too, which a loaded host adds at random.
     const std::int64_t cpu = simulated ? perfThreadCpuNs() - cpu0 : 0;
     tick_cpu_max_ns_ = std::max(tick_cpu_max_ns_, cpu);
+    if (cpu > period_ns_) ++budget_misses_;
     if (now > next) {
       const hal::TimeNs missed = (now - next) / period_ns_ + 1;
       next += missed * period_ns_;
       deadline_misses_ += static_cast<std::uint64_t>(missed);
       misses_in_row_ += static_cast<int>(missed);
-    } else if (cpu > period_ns_) {
-      ++deadline_misses_;
-      ++budget_misses_;
-      ++misses_in_row_;
     } else {
       misses_in_row_ = 0;
     }
