@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cfenv>
 #include <cstdio>
-#include <cstring>
 #include <chrono>
 #include <cstring>
 #include <thread>
@@ -19,7 +18,8 @@ namespace vgfc::firmware {
 using safety::Action;
 using safety::FaultKind;
 
-// The task table: name, rate (0: every tick), time budget.
+// The task table: name, rate (0: every tick), time budget at the 4 ms tick (kBudgetPeriod_s;
+// scaled to a shorter period at init).
 const Firmware::TaskDef Firmware::kTaskDefs[kTaskCount] = {
     {"sense", 0, 300, &Firmware::taskSense},
     {"cameras", 0, 800, &Firmware::taskCameras},
@@ -75,11 +75,20 @@ int Firmware::run() {
       jitter_max_ns_ = std::max(jitter_max_ns_, t_ns_ - next);
       jitter_hist_.add(t_ns_ - next);
     }
+    const std::int64_t cpu0 = simulated ? perfThreadCpuNs() : 0;
     tick();
     next += period_ns_;
     // Late: skip the missed deadlines, keep the phase of the schedule. A simulated clock is
     // late only when the scene stalls the loop (a hung process), and is treated the same way.
     const hal::TimeNs now = clock.now();
+    // A simulated clock waits for the tick, so its own budget is the check: the tick's CPU
+    // time (not the wall's, which other processes on the machine stretch) against the period,
+    // what the same work would take on a real clock with the loop alone on its core. Counted
+    // apart from the deadlines (budget_misses): the kernel's work for the thread (page
+    // faults under memory pressure) is in it too, which a loaded host adds at random.
+    const std::int64_t cpu = simulated ? perfThreadCpuNs() - cpu0 : 0;
+    tick_cpu_max_ns_ = std::max(tick_cpu_max_ns_, cpu);
+    if (cpu > period_ns_) ++budget_misses_;
     if (now > next) {
       const hal::TimeNs missed = (now - next) / period_ns_ + 1;
       next += missed * period_ns_;
@@ -101,6 +110,8 @@ int Firmware::run() {
   loop_summary_.ticks = tick_;
   loop_summary_.sim_time_s = hal::toSeconds(t_ns_ - t0_ns_);
   loop_summary_.deadline_misses = deadline_misses_;
+  loop_summary_.budget_misses = budget_misses_;
+  loop_summary_.tick_cpu_max_us = static_cast<double>(tick_cpu_max_ns_) * 1e-3;
   loop_summary_.tick_mean_us = tick_perf_.meanUs();
   loop_summary_.tick_max_us = tick_perf_.maxUs();
   loop_summary_.tick_p99_us = tick_hist_.percentileUs(0.99);
@@ -139,7 +150,8 @@ void Firmware::tick() {
     if (tick_ % static_cast<std::uint64_t>(dividers_[static_cast<std::size_t>(i)]) != 0 && !forced) continue;
     const std::int64_t t0 = perfNowNs();
     (this->*kTaskDefs[i].run)();
-    tasks_[static_cast<std::size_t>(i)].perf.add(perfNowNs() - t0, kTaskDefs[i].budget_us * 1000LL);
+    TaskStats& task = tasks_[static_cast<std::size_t>(i)];
+    task.perf.add(perfNowNs() - t0, task.budget_us * 1000LL);
   }
   if (config_.simulation != nullptr)
     config_.simulation->on_phase(phase_ == Phase::kRunning && mission_out_.phase != nullptr ? mission_out_.phase : "");
@@ -287,6 +299,8 @@ void Firmware::resetPerf() {
   jitter_hist_.reset();
   jitter_max_ns_ = 0;
   deadline_misses_ = 0;
+  budget_misses_ = 0;
+  tick_cpu_max_ns_ = 0;
 }
 
 }  // namespace vgfc::firmware

@@ -105,6 +105,7 @@ class DrawMission : public Mission {
 
   // Configuration (init).
   DrawConfig cfg_;
+  double rate_hz_ = 0.0;  // the loop's rate the mission was set up for
   StereoRig rig_;
   StereoRig start_rig_;  // the calibration read at init (rig_ may follow the on-line estimate)
   std::string calib_source_ = "none";
