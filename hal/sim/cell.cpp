@@ -379,6 +379,13 @@ void SimCell::substep(double t_s, double h) {
     truth_.draw_f2_dt += f * f * h;
     truth_.draw_f_max = std::max(truth_.draw_f_max, f);
     if (!in_contact_) truth_.draw_lost_s += h;
+    if (in_contact_) {
+      const Vec3 axis = T_b_p_.linear().col(2), normal = scene_.plane.upNormal();
+      const double a = std::atan2(axis.cross(normal).norm(), axis.dot(normal));
+      truth_.draw_axis_s += h;
+      truth_.draw_axis2_dt += a * a * h;
+      truth_.draw_axis_max_rad = std::max(truth_.draw_axis_max_rad, a);
+    }
   }
   if (truth_.first_tick_s >= 0.0 && ++force_trace_phase_ >= TruthLog::kForceTraceStep) {
     force_trace_phase_ = 0;

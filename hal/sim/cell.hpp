@@ -93,6 +93,8 @@ struct TruthLog {
   double draw_f2_dt = 0.0;
   double draw_f_max = 0.0;
   double draw_lost_s = 0.0;   // in "draw" without contact
+  // The angle between the true pen's axis and the true board's normal, in "draw" in contact.
+  double draw_axis_s = 0.0, draw_axis2_dt = 0.0, draw_axis_max_rad = 0.0;
   double draw_start_s = -1.0;
   double draw_end_s = -1.0;
   // Where the tip touched the board (base X, Y), every 0.5 mm along its path while it pressed.

@@ -181,8 +181,6 @@ void readScene(const Json& root, const std::string& origin, CellScene* s) {
     b.vec<3>("plane", &p, -5.0, 5.0);
     s->plane = force::BoardPlane{p.x(), p.y(), p.z()};
     if (s->plane.tilt() > 30.0 * kRadPerDeg) b.where("plane").fail("expected a board tilted less than 30 deg (|(p1, p2)| < 0.577)");
-    if (s->plane.p4 < cell::kTableZ_m - 0.5 || s->plane.p4 > cell::kTableZ_m + 0.5)
-      b.where("plane")[2].fail("expected p4 within 0.5 m of the table top");
     b.vec<2>("centre_xy_m", &s->board_centre_xy_m, -3.0, 3.0);
     b.vec<2>("size_m", &s->board_size_m, 0.05, 1.5);
     b.num("dot_radius_m", &s->dot_radius_m, 0.0005, 0.02);
@@ -253,9 +251,11 @@ void readScene(const Json& root, const std::string& origin, CellScene* s) {
     t.pose("T_g_t", &s->T_g_t);
   }
   if (const Json* j = o.child("controller")) {
-    const Obj c(*j, top / "controller", {"rate_hz", "force_ref_n"});
+    const Obj c(*j, top / "controller", {"rate_hz", "force_ref_n", "draw_dof"});
     c.integer("rate_hz", &s->rate_hz, 1, 1000);
     c.num("force_ref_n", &s->force_ref_n, 0.0, 50.0);
+    c.integer("draw_dof", &s->draw_dof, 3, 6);
+    if (s->draw_dof != 3 && s->draw_dof != 6) c.where("draw_dof").fail("expected 3 or 6");
   }
   if (const Json* j = o.child("drives")) {
     const Obj d(*j, top / "drives", {"quirks"});
@@ -288,6 +288,11 @@ void readScene(const Json& root, const std::string& origin, CellScene* s) {
 }  // namespace
 
 void checkScene(const CellScene& s, const JsonWhere& top) {
+  // The height where the board is (p4 alone is its height at the base origin, which a steep
+  // board puts far from the table).
+  const double centre_z = s.plane.height(s.board_centre_xy_m.x(), s.board_centre_xy_m.y());
+  if (!(std::abs(centre_z - cell::kTableZ_m) <= 0.5))
+    (top / "board" / "plane")[2].fail("expected the board's height at its centre within 0.5 m of the table top");
   const Vec2 half = 0.5 * s.board_size_m;
   for (std::size_t i = 0; i < s.dots_xy_m.size(); ++i) {
     const Vec2 d = s.dots_xy_m[i] - s.board_centre_xy_m;
@@ -444,7 +449,7 @@ std::string sceneToJson(const CellScene& s) {
                  {"square_m", s.target_square_m},
                  {"border_m", s.target_border_m},
                  {"T_g_t", io::poseToJson(s.T_g_t)}};
-  j["controller"] = {{"rate_hz", s.rate_hz}, {"force_ref_n", s.force_ref_n}};
+  j["controller"] = {{"rate_hz", s.rate_hz}, {"force_ref_n", s.force_ref_n}, {"draw_dof", s.draw_dof}};
   Json quirks = Json::array();
   if (s.drive_quirks.sdo_no_size) quirks.push_back("sdo_no_size");
   if (s.drive_quirks.fixed_pdo_mapping) quirks.push_back("fixed_pdo_mapping");

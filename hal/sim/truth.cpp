@@ -77,6 +77,12 @@ void summarizeTruth(const SimCell& cell, json* summary) {
     draw["force_max_overshoot_n"] = nullptr;
   }
   draw["contact_lost_s"] = t.draw_lost_s;
+  // The true pen's axis against the true board's normal while it draws in contact.
+  if (t.draw_axis_s > 0.0)
+    draw["pen_axis_err_deg"] = {{"rms", std::sqrt(t.draw_axis2_dt / t.draw_axis_s) * kDegPerRad},
+                                {"max", t.draw_axis_max_rad * kDegPerRad}};
+  else
+    draw["pen_axis_err_deg"] = nullptr;
 
   // The ink against the segments between consecutive listed dots, in board coordinates.
   std::vector<Vec2> dots;

@@ -107,6 +107,9 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   if (params.find("FORCE_REF_N") >= 0 &&
       params.setByName("FORCE_REF_N", context.force_ref_n, true) != ParamStatus::kOk)
     return fail(kExitBadInput, "controller.force_ref_n: out of the range of the parameter FORCE_REF_N");
+  if (context.draw_dof != 0 && params.find("DRAW_6DOF") >= 0 &&
+      params.setByName("DRAW_6DOF", context.draw_dof == 6 ? 1.0 : 0.0, true) != ParamStatus::kOk)
+    return fail(kExitBadInput, "controller.draw_dof: the parameter DRAW_6DOF refused it");
   if (params.setByName("LOOP_RATE_HZ", config.rate_hz, true) != ParamStatus::kOk ||
       params.setByName("FORCE_FILTER", config.force.filter, true) != ParamStatus::kOk)
     return fail(kExitBadInput, origin + ": rate_hz or force_sensor.filter out of range");

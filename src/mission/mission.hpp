@@ -60,6 +60,10 @@ struct MissionContext {
   // controller.force_ref_n (and the firmware then sets the parameter FORCE_REF_N, when a
   // mission registered it, to the same value).
   double force_ref_n = 2.0;
+  // The drawing servo's degrees of freedom (3 or 6), from the scene's controller.draw_dof on
+  // the sim board (the firmware sets the parameter DRAW_6DOF from it); 0: the parameter's own
+  // value (its default, or the board file's params).
+  int draw_dof = 0;
   std::uint64_t seed = 1;
   std::string scene_name;  // the scene's name for summary.json (empty: the board's name)
   // The cameras' image size (px): the board file's cameras, the scene's rig on the sim board.

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "math/rotation.hpp"
+
 namespace vgfc {
 
 const char* toString(ServoDof d) {
@@ -102,15 +104,20 @@ ServoStatus servoScrew(const StereoJacobian& jac, const ImageVector& error, cons
       break;
     }
     case ServoDof::k3: {
-      const Vec3 x = solve<3>(jacobian3Dof(jac.J), u, config.pinv, &out->conditioning);
-      screw << x, 0.0, 0.0, 0.0;
+      const PrescribedTurn& turn = config.turn;
+      const Vec3 x = solve<3>(jacobian3Dof(jac.J), ImageVector(u - turnImageJacobian(jac, turn.centre_from_tcp_b) * turn.w_b),
+                              config.pinv, &out->conditioning);
+      screw = screwAboutPoint(x, turn.w_b, turn.centre_from_tcp_b);
       break;
     }
     case ServoDof::k3Plane: {
       const double p1 = config.plane_p1, p2 = config.plane_p2;
       if (!std::isfinite(p1) || !std::isfinite(p2)) return out->status = ServoStatus::kInvalidInput;
-      const Vec2 x = solve<2>(constrainedJacobian(jac.J, p1, p2), u, config.pinv, &out->conditioning);
-      screw = screwFromPlane(x, p1, p2);
+      const PrescribedTurn& turn = config.turn;
+      const Vec2 x = solve<2>(constrainedJacobian(jac.J, p1, p2),
+                              ImageVector(u - turnImageJacobian(jac, turn.centre_from_tcp_b) * turn.w_b), config.pinv,
+                              &out->conditioning);
+      screw = screwAboutPoint(screwFromPlane(x, p1, p2).head<3>(), turn.w_b, turn.centre_from_tcp_b);
       break;
     }
   }
@@ -132,21 +139,56 @@ ServoStatus servoStep(const StereoRig& model, const Pose& t_b_g, const GripperPo
 }
 
 ServoStatus constrainedLaw(const StereoJacobian& jac, const ImageVector& error, double p1, double p2,
-                           double gain_per_s, const PinvPolicy& policy, ConstrainedLaw* out) {
+                           double gain_per_s, const PinvPolicy& policy, ConstrainedLaw* out,
+                           const PrescribedTurn& turn) {
   out->xy_dot_m_s.setZero();
   out->conditioning = PinvReport{};
   out->J_vc.resize(0, 2);
   if (!usable(jac.status)) return out->status = fromJacobian(jac.status);
   if (error.size() != jac.rows() || jac.rows() == 0 || !error.allFinite() || !std::isfinite(p1) ||
-      !std::isfinite(p2) || !std::isfinite(gain_per_s)) {
+      !std::isfinite(p2) || !std::isfinite(gain_per_s) || !turn.w_b.allFinite() ||
+      !turn.centre_from_tcp_b.allFinite()) {
     return out->status = ServoStatus::kInvalidInput;
   }
   out->J_vc = constrainedJacobian(jac.J, p1, p2);  // (2.23)
-  const ImageVector u = gain_per_s * error;        // (2.24)
+  // (2.24), less the image motion of the axis task's turn (zero in 3-DOF drawing).
+  const ImageVector u = gain_per_s * error - turnImageJacobian(jac, turn.centre_from_tcp_b) * turn.w_b;
   const Vec2 xy = solve<2>(out->J_vc, u, policy, &out->conditioning);
   if (!xy.allFinite()) return out->status = ServoStatus::kInvalidInput;
   out->xy_dot_m_s = xy;
   return out->status = fromReport(out->conditioning, 2);
+}
+
+ImageJacobian<3> turnImageJacobian(const StereoJacobian& jac, const Vec3& centre_from_tcp_b) {
+  ImageJacobian<3> j = jac.J.rightCols<3>();
+  j.noalias() += jac.J.leftCols<3>() * skew(centre_from_tcp_b);
+  return j;
+}
+
+Vec6 screwAboutPoint(const Vec3& v_point_b, const Vec3& w_b, const Vec3& centre_from_tcp_b) {
+  Vec6 screw;
+  screw << v_point_b - w_b.cross(centre_from_tcp_b), w_b;
+  return screw;
+}
+
+double axisAngle(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+
+Vec3 axisRate(const Vec3& axis_b, const Vec3& reference_b, const AxisLaw& law, double* angle_rad) {
+  if (angle_rad != nullptr) *angle_rad = 0.0;
+  const double na = axis_b.norm(), nr = reference_b.norm();
+  if (!axis_b.allFinite() || !reference_b.allFinite() || !(na > 0.0) || !(nr > 0.0) || !std::isfinite(law.gain_per_s) ||
+      !(law.max_rate_rad_s >= 0.0))
+    return Vec3::Zero();
+  const Vec3 a = axis_b / na, r = reference_b / nr;
+  const Vec3 c = a.cross(r);
+  const double s = c.norm();
+  const double theta = std::atan2(s, a.dot(r));
+  if (angle_rad != nullptr) *angle_rad = theta;
+  if (!(s > 1e-12)) return Vec3::Zero();  // aligned (or opposite: no great circle)
+  Vec3 w = law.gain_per_s * theta * (c / s);
+  const double rate = w.norm();
+  if (rate > law.max_rate_rad_s) w *= law.max_rate_rad_s / rate;
+  return w;
 }
 
 ServoStatus unconstrainedTranslation(const StereoJacobian& jac, const ImageVector& error,

@@ -16,6 +16,13 @@
 //
 // For the force module (2.48-2.51): constrainedLaw() gives J_v,c and the law's (X_dot, Y_dot),
 // unconstrainedTranslation() the [J_v^3]^+ (y_r - y) of the plane estimator (2.51).
+//
+// 6-DOF drawing (the thesis' section 5.2): the pen's axis is a second task beside the image
+// task. axisRate() is its law (w from the axis and its reference, the board's normal); the
+// 3-DOF variants (k3, k3Plane) and constrainedLaw() take that w as given (a PrescribedTurn):
+// its image motion is taken out of the image task's velocity and the translation is the
+// velocity of the turn's centre (the pen's tip), so both tasks converge as each law says.
+// docs/servo.md, "6-DOF drawing", derives it from (2.17)-(2.25).
 // Nothing here allocates; a bad input gives a zero screw and a status, never a NaN.
 #pragma once
 
@@ -51,6 +58,15 @@ struct AdaptiveGain {
 
 inline constexpr PinvPolicy kServoPinvPolicy{kMinTruncation, 10.0, 5.0};
 
+// A rotation that another task decides (the pen's axis, axisRate()), for the 3-DOF variants:
+// the gripper turns at w_b (base axes) about the point `centre_from_tcp_b` (base axes, from the
+// tool centre point p_b_g: the pen's tip). The translation the law solves for is then the
+// centre's velocity v_P, and the screw is (v_P - w x centre_from_tcp, w).
+struct PrescribedTurn {
+  Vec3 w_b = Vec3::Zero();
+  Vec3 centre_from_tcp_b = Vec3::Zero();
+};
+
 struct ServoLawConfig {
   ServoDof dof = ServoDof::k4;
   Redundancy redundancy = Redundancy::kEpipolar;
@@ -63,6 +79,7 @@ struct ServoLawConfig {
   PinvPolicy pinv = kServoPinvPolicy;
   double plane_p1 = 0.0;  // the board Z = p1 X + p2 Y + p4, for k3Plane
   double plane_p2 = 0.0;
+  PrescribedTurn turn{};  // k3 and k3Plane: the rotation of another task (zero: none)
 };
 
 #define VGFC_SERVO_STATUS(X)                                                                             \
@@ -106,13 +123,39 @@ struct ConstrainedLaw {
   PinvReport conditioning{};
   ServoStatus status = ServoStatus::kInvalidInput;
 };
+// With a PrescribedTurn: (X_dot, Y_dot) of the turn's centre, K_v J_v,c^+ (y_r - y) less the
+// turn's own image motion (J_v,c^+ J_w,P w, see turnImageJacobian()).
 ServoStatus constrainedLaw(const StereoJacobian& jac, const ImageVector& error, double p1, double p2,
-                           double gain_per_s, const PinvPolicy& policy, ConstrainedLaw* out);
+                           double gain_per_s, const PinvPolicy& policy, ConstrainedLaw* out,
+                           const PrescribedTurn& turn = PrescribedTurn{});
 
 // [J_v^3]^+ (y_r - y) of (2.51): the translation the image error asks for, without gain or
 // constraint (its direction lies in the board when the error is a motion within it).
 ServoStatus unconstrainedTranslation(const StereoJacobian& jac, const ImageVector& error,
                                      const PinvPolicy& policy, Vec3* translation,
                                      PinvReport* conditioning = nullptr);
+
+// ---- the pen's axis (6-DOF drawing) ---------------------------------------------------------
+// The task: the unit axis a (base) onto its reference a_r. It moves with the screw's rotation as
+// a_dot = w x a = -S(a) w (rank 2: a turn about a itself does not move it). The error is the
+// rotation vector theta u that takes a to a_r (theta the angle, u = a x a_r / |a x a_r|), and the
+// law w = K_a theta u, scaled to |w| <= max_rate, turns a along the great circle toward a_r:
+// theta_dot = -|w| exactly (u stays fixed and normal to a), the minimum-norm w (no turn about a).
+struct AxisLaw {
+  double gain_per_s = 2.0;        // K_a
+  double max_rate_rad_s = 0.25;   // the rate limit |w|
+};
+// The angle between two directions (rad, 0..pi; atan2 of the cross and dot products).
+double axisAngle(const Vec3& a, const Vec3& b);
+// w for the axis a toward a_r (both need not be unit; zero for a non-finite or zero input, and
+// for a_r opposite a, where the great circle is not defined). *angle_rad: theta.
+Vec3 axisRate(const Vec3& axis_b, const Vec3& reference_b, const AxisLaw& law, double* angle_rad = nullptr);
+
+// The image motion of a turn about a point: y_dot = J_w,P w with J_w,P = J_w + J_v S(c),
+// c = centre_from_tcp (the screw (v, w) about the TCP moves the point at v + w x c; 2.17 with
+// the screw referred to the point instead of the base origin).
+ImageJacobian<3> turnImageJacobian(const StereoJacobian& jac, const Vec3& centre_from_tcp_b);
+// The TCP's screw of a motion of the point c (from the TCP) at v_point while turning at w.
+Vec6 screwAboutPoint(const Vec3& v_point_b, const Vec3& w_b, const Vec3& centre_from_tcp_b);
 
 }  // namespace vgfc

@@ -28,7 +28,8 @@ struct BoardDotParams {
   double max_area_ratio = 2.5;       // larger / smaller blob area of a pair ...
   int max_area_difference_px = 3;    // ... or their difference
   double plane_tolerance_m = 0.006;  // a dot further from the others' plane is a wrong pair
-  double max_tilt_rad = 0.26;        // 15 deg: a steeper plane of three or more dots is refused
+  double max_tilt_rad = 0.55;        // 31.5 deg (the steepest scene board is 30 deg): a steeper
+                                     // plane of three or more dots is refused
 };
 
 // A disc in the XY plane of the base frame where no board dot can be (the pen holder).

@@ -6,6 +6,7 @@
 #include "force/gain_design.hpp"
 #include "mission/draw/arm_motion.hpp"
 #include "mission/draw/feature_tracks.hpp"
+#include "mission/draw/pen_axis.hpp"
 #include "mission/draw/records.hpp"
 #include "mission/draw/scene_survey.hpp"
 #include "mission/draw/tool_view.hpp"
@@ -69,6 +70,9 @@ bool ContactControl::step(DrawContext& c, const TickInputs& in, const Vec3& targ
   const hal::WrenchSample& wrench = *in.wrench;
   const Vec3 tip = c.tool.tip(t_meas);
   const force::BoardPlane plane = force_->plane();
+  // 6-DOF drawing: the pen's axis follows the estimate's normal, turning about the tip (zero in
+  // 3-DOF drawing); the vision term below takes the turn's image motion out.
+  const PrescribedTurn turn = penTurn(c.cfg, c.params, c.tool, t_meas, plane);
   force::ForceInput fi;
   // Sensor axes = gripper axes. Relative to the load seen while the pen hung free during the
   // transfer, so that even the samples before the force controller's own tare is done are
@@ -108,7 +112,7 @@ bool ContactControl::step(DrawContext& c, const TickInputs& in, const Vec3& targ
     const bool ok =
         stereoJacobian(c.rig, t_meas, c.tool.points(Tracked::kTipMark), Redundancy::kEpipolar, &jac) ==
             JacobianStatus::kOk &&
-        moves(constrainedLaw(jac, imageError(jac, v.y_ref, v.y), plane.p1, plane.p2, gain, kServoPinvPolicy, &cl)) &&
+        moves(constrainedLaw(jac, imageError(jac, v.y_ref, v.y), plane.p1, plane.p2, gain, kServoPinvPolicy, &cl, turn)) &&
         moves(unconstrainedTranslation(jac, imageError(jac, y_contact, v.y), kServoPinvPolicy, &offset));
     if (ok) {
       Vec2 xy = cl.xy_dot_m_s;  // K_v [J^3_v,c]^+ (y_r - y) of (2.49)
@@ -131,7 +135,8 @@ bool ContactControl::step(DrawContext& c, const TickInputs& in, const Vec3& targ
   const bool free = force_->phase() == force::ContactPhase::kTare ||
                     (c.machine.holding() && force_->phase() != force::ContactPhase::kContact);
   Vec6 screw = Vec6::Zero();
-  if (!free) screw.head<3>() = fc.velocity_b;  // (2.49): the 3-DOF screw, the orientation held
+  // (2.49): the tip's velocity; with the pen's turn, the TCP's screw of both.
+  if (!free) screw = screwAboutPoint(fc.velocity_b, turn.w_b, turn.centre_from_tcp_b);
   Vec6 used;
   if (!c.follow(screw, &used)) return false;
   c.view.screw = used;

@@ -8,6 +8,7 @@
 #include "math/types.hpp"
 #include "mission/draw/board_dots.hpp"
 #include "mission/draw/phases.hpp"
+#include "servo/law.hpp"
 #include "vision/acquire.hpp"
 #include "vision/tracker.hpp"
 
@@ -62,6 +63,7 @@ struct DrawConfig {
   double hover_height_m = 0.03;        // the pen tip above the first dot after the transfer
   double transfer_gain_per_s = 2.0;
   double transfer_max_speed_m_s = 0.08;
+  AxisLaw pen_axis;                    // 6-DOF drawing: the pen's axis onto the normal (pen_axis)
   double retract_height_m = 0.05;
   double home_speed_m_s = 0.15;
   // Draw.
@@ -80,7 +82,7 @@ DrawConfig defaultDrawConfig();
 
 // Run-time parameters (ParamTable). FORCE_REF_N is set from the scene's
 // controller.force_ref_n (docs/simulator.md).
-enum DrawParam : int { kForceRef, kDrawSpeed, kDrawGain, kGraspGain, kHoldTimeout, kDrawParamCount };
+enum DrawParam : int { kForceRef, kDrawSpeed, kDrawGain, kGraspGain, kHoldTimeout, kDraw6Dof, kDrawParamCount };
 extern const ParamDef kDrawParams[kDrawParamCount];
 
 // The mission's parameters in the firmware's table.

@@ -40,7 +40,10 @@ class ToolView {
 
   // The pen's tip (undeformed) for the gripper at t_b_g.
   Vec3 tip(const Pose& t_b_g) const { return t_b_g * tip_g_; }
-  // Where the tip mark is when the tip is height_above_m above the dot (the orientation held).
+  // The pen's axis (base, unit), from the tip to the cap.
+  Vec3 penAxis(const Pose& t_b_g) const { return t_b_g.linear() * pen_in_gripper_.linear().col(2); }
+  // Where the tip mark is when the tip is height_above_m above the dot (base z; the orientation
+  // held).
   Vec3 markTarget(const Pose& t_b_g, const Vec3& dot_b, double height_above_m) const;
   // The band's image with the gripper translated so that its mark is at target_mark_b.
   void bandReference(const StereoRig& rig, const Pose& t_b_g, const Vec3& target_mark_b, StereoFeatures* y_r) const;

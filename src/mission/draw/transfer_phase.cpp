@@ -4,6 +4,7 @@
 #include "mission/draw/camera_frames.hpp"
 #include "mission/draw/contact_phase.hpp"
 #include "mission/draw/feature_tracks.hpp"
+#include "mission/draw/pen_axis.hpp"
 #include "mission/draw/records.hpp"
 #include "mission/draw/scene_survey.hpp"
 #include "mission/draw/tool_view.hpp"
@@ -55,9 +56,16 @@ void TransferPhase::servo(DrawContext& c, const TickInputs& in) {
   sc.dof = ServoDof::k3;
   sc.gain_per_s = c.params.get(kGraspGain);
   sc.max_speed_m_s = c.cfg.transfer_max_speed_m_s;
+  // 6-DOF drawing: the pen turns about its tip onto the normal of the dots' plane meanwhile.
+  double axis_err_rad = 0.0;
+  sc.turn = penTurn(c.cfg, c.params, c.tool, c.arm.pose(), c.scene().prior.plane, &axis_err_rad);
+  const bool turning = drawDof(c.params) == 6;
   ServoOutput so;
   if (!c.servo(Tracked::kTipMark, y_r, sc, "transfer", &so)) return;  // J^3_v, (2.24)-(2.25)
-  if (clock_.converged(so.screw.head<3>().norm() / sc.gain_per_s < c.cfg.converge_m, t, c.cfg.converge_hold_s))
+  // The tip's own motion (the screw's translation is the TCP's, which the turn moves too).
+  const Vec3 v_tip = so.screw.head<3>() + so.screw.tail<3>().cross(sc.turn.centre_from_tcp_b);
+  const bool aligned = !turning || axis_err_rad < c.cfg.converge_rad;
+  if (clock_.converged(v_tip.norm() / sc.gain_per_s < c.cfg.converge_m && aligned, t, c.cfg.converge_hold_s))
     c.machine.next(t);
 }
 
