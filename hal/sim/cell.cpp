@@ -66,7 +66,7 @@ SimCell::SimCell(const CellScene& scene, const ArmConfig& arm, const Joints& q0_
       seed_(seed),
       arm_(arm, devices.drives, q0_rad),
       contact_(ContactConfig{scene.stiffness_n_per_m, scene.lateral_stiffness_n_per_m, scene.mu_static, scene.mu,
-                             scene.stick_speed_m_s},
+                             scene.stick_speed_m_s, kPenTipRadius_m},
                scene.plane),
       force_model_(ForceSensorConfig{6, 8000.0, 0.0, Vec3::Zero(), 1e9, static_cast<unsigned>(seed)}),
       torque_model_(ForceSensorConfig{6, 8000.0, 0.0, Vec3::Zero(), 1e9, static_cast<unsigned>(seed + 1)}),
@@ -350,7 +350,8 @@ void SimCell::substep(double t_s, double h) {
     const Vec2 rel = tip_b.head<2>() - scene_.board_centre_xy_m;
     const bool over_board =
         std::abs(rel.x()) < 0.5 * scene_.board_size_m.x() && std::abs(rel.y()) < 0.5 * scene_.board_size_m.y();
-    contact_.update(over_board ? tip_b : Vec3(tip_b.x(), tip_b.y(), 1e3), (tip_b - tip_prev_b_) / h);
+    contact_.update(over_board ? tip_b : Vec3(tip_b.x(), tip_b.y(), 1e3), (tip_b - tip_prev_b_) / h,
+                    T_b_p_.linear().col(2));  // the felt's sphere on the board
     tip_prev_b_ = tip_b;
     in_contact_ = contact_.inContact();
     if (in_contact_) {

@@ -54,6 +54,16 @@ void BoardContact::update(const Vec3& p_b, const Vec3& velocity_b) {
   force_ = Vec3(drag.x(), drag.y(), f_n);
 }
 
+Vec3 BoardContact::touchPoint(const Vec3& p_b, const Vec3& axis_b) const {
+  const double n = axis_b.norm();
+  if (!(config_.tip_radius_m > 0.0) || !(n > 0.0) || !axis_b.allFinite()) return p_b;
+  return p_b + config_.tip_radius_m * (axis_b / n - plane_.upNormal());
+}
+
+void BoardContact::update(const Vec3& p_b, const Vec3& velocity_b, const Vec3& axis_b) {
+  update(touchPoint(p_b, axis_b), velocity_b);
+}
+
 Vec3 BoardContact::tip() const {
   if (!in_contact_) return p_;
   return Vec3(c_xy_.x(), c_xy_.y(), plane_.height(c_xy_.x(), c_xy_.y()));

@@ -11,6 +11,14 @@
 // F wherever the board is tilted along the motion, Figure 3.14 at t = 16 s), at higher speed
 // it slides smoothly. The tip is massless (quasi-static); the lateral motion is treated in the
 // XY projection (error of order tilt^2).
+//
+// A tilted pen: the felt tip is a sphere of radius r that ends the pen at P along its axis a
+// (from the tip to the cap), its centre at P + r a. It touches the board at its point furthest
+// down the board's up normal n, P + r (a - n), which is P only for a pen on the normal: a pen
+// held vertical on a board tilted by phi touches r sin(phi) down the slope from its axis, and
+// r (1 - cos(phi)) higher than P (update() with the axis). That point stands in for P above.
+// The force stays the thesis' spring along base z (2.46) with the drag in the XY projection:
+// the force loop measures and regulates the base-z force (src/force).
 #pragma once
 
 #include "force/plane.hpp"
@@ -24,6 +32,7 @@ struct ContactConfig {
   double mu_static = 0.35;
   double mu_kinetic = 0.25;
   double stick_speed_m_s = 0.005;
+  double tip_radius_m = 0.0;  // the tip's sphere (0: a point tip)
 };
 
 class BoardContact {
@@ -35,8 +44,13 @@ class BoardContact {
   const force::BoardPlane& plane() const { return plane_; }
   const ContactConfig& config() const { return config_; }
 
-  // The state for the tool point at p_b (base) moving at velocity_b.
+  // The state for the tool point at p_b (base) moving at velocity_b: a point tip, or the pen on
+  // the board's normal.
   void update(const Vec3& p_b, const Vec3& velocity_b);
+  // The same for the pen's axis axis_b (tip to cap): the tip's sphere touches at touchPoint().
+  void update(const Vec3& p_b, const Vec3& velocity_b, const Vec3& axis_b);
+  // The point of the tip's sphere (config.tip_radius_m) furthest down the board's normal.
+  Vec3 touchPoint(const Vec3& p_b, const Vec3& axis_b) const;
 
   // The force of the environment on the tool, base axes (N): the friction drag in x, y and the
   // normal force F in +z.

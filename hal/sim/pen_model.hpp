@@ -16,6 +16,10 @@ struct PenErrors {
   double width_m = 0.0;
 };
 
+// The radius of the felt tip's rounded end (the felt is 6 mm square): the sphere that touches
+// the board (hal/sim/contact).
+inline constexpr double kPenTipRadius_m = 0.003;
+
 // Adds the pen as a body of `scene` at T_b_p (frame p: origin at the tip, z_p to the cap);
 // returns the body's index.
 int addPen(Scene* scene, const Pose& T_b_p, const PenErrors& errors = {});

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "support/cartesian_robot.hpp"
+#include "support/random.hpp"
 #include "hal/sim/contact.hpp"
 #include "hal/sim/force_sensor_model.hpp"
 #include "math/filters.hpp"
@@ -93,6 +94,44 @@ TEST(BoardContact, SpringOf246) {
     EXPECT_TRUE(d.inContact());
     EXPECT_NEAR(d.normalForce(), 400.0 * depth, 1e-9);  // 1 N per 2.5 mm (thesis 2.4)
     EXPECT_NEAR(d.tip().z(), plane.height(0.9, 0.1), 1e-12);  // the visible tip is on the board
+  }
+}
+
+// The felt's sphere (radius r) on a tilted board: a pen on the normal touches at its end P, as
+// a point tip; a vertical pen on a board tilted by phi touches r sin(phi) down the slope and
+// r (1 - cos(phi)) above P, and it is in contact exactly when the sphere's centre is nearer the
+// board than r (the geometry, independent of the spring).
+TEST(BoardContact, TiltedPenTouchesOnItsTipSphere) {
+  for (double tilt_deg : {0.0, 20.0, 30.0}) {
+    const double phi = tilt_deg * M_PI / 180.0, r = 0.003;
+    const force::BoardPlane plane{0.0, std::tan(phi), 1.2};
+    sim::ContactConfig cfg = contactConfig();
+    cfg.tip_radius_m = r;
+    const Vec3 n = plane.upNormal();
+    const Vec3 p(1.0, 0.05, plane.height(1.0, 0.05));
+    sim::BoardContact c(cfg, plane);
+    EXPECT_LT((c.touchPoint(p, n) - p).norm(), 1e-15);
+    const Vec3 up(0, 0, 1);
+    const Vec3 touch = c.touchPoint(p, up);
+    EXPECT_NEAR(touch.y() - p.y(), -r * std::sin(phi), 1e-12);  // down the slope (-y)
+    EXPECT_NEAR(touch.x(), p.x(), 1e-15);
+    EXPECT_NEAR(touch.z() - p.z(), r * (1.0 - std::cos(phi)), 1e-12);
+    // In contact iff the centre P + r a is nearer the board than r, for any axis.
+    test::Rng rng(1810 + static_cast<unsigned>(tilt_deg));
+    for (int i = 0; i < 200; ++i) {
+      const Vec3 a = (n + 0.6 * rng.unitVector()).normalized();
+      const Vec3 q = p + Vec3(rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01), rng.uniform(-0.004, 0.004));
+      const double centre_distance = plane.distanceAbove(q + r * a);
+      if (std::abs(centre_distance - r) < 1e-7) continue;
+      sim::BoardContact d(cfg, plane);
+      d.update(q, Vec3::Zero(), a);
+      EXPECT_EQ(d.inContact(), centre_distance < r) << i;
+      if (d.inContact()) {
+        EXPECT_NEAR(plane.distanceAbove(d.tip()), 0.0, 1e-12);  // the ink's point is on the board
+        // The spring of (2.46) at the sphere's touch point.
+        EXPECT_NEAR(d.normalForce(), cfg.stiffness_n_per_m * (plane.height(d.tip()) - d.touchPoint(q, a).z()), 1e-9);
+      }
+    }
   }
 }
 

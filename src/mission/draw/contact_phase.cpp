@@ -92,7 +92,12 @@ bool ContactControl::step(DrawContext& c, const TickInputs& in, const Vec3& targ
     Vec3 mark = t_meas * c.tool.tipMark();
     c.tool.markFromImages(c.rig, t_meas, v.y, &mark);
     const Vec3 to_dot = target_dot - (mark - t_meas.rotation() * (c.cfg.tip_mark_g - c.cfg.tip_g));
-    const Vec3 target(mark.x() + to_dot.x(), mark.y() + to_dot.y(), mark.z() + plane.p1 * to_dot.x() + plane.p2 * to_dot.y());
+    // Projected onto the board along the way the force law moves the tip (base z in contact,
+    // 2.47; the normal in the approach): that motion then never changes the reference, so on
+    // a steep board the descent along the normal does not leave the in-plane servo lagging.
+    const Vec3 n = plane.upNormal();
+    const Vec3 d = force_->phase() == force::ContactPhase::kContact ? Vec3(0, 0, 1) : n;
+    const Vec3 target = mark + to_dot - d * (n.dot(to_dot) / n.dot(d));
     c.tool.bandReference(c.rig, t_meas, target, &v.y_ref);
     // The full target of (2.51): the band where it will be when the tip presses on the dot as
     // hard as it presses now (the undeformed tip F / k_z below the surface, F the filtered

@@ -15,8 +15,11 @@ namespace vgfc::mission::draw {
 void TransferPhase::begin(DrawContext& c) { clock_.enter(Stage::kSettle, c.t_s); }
 
 void TransferPhase::hoverReference(const DrawContext& c, StereoFeatures* y_r) const {
-  c.tool.bandReference(c.rig, c.arm.pose(), c.tool.markTarget(c.arm.pose(), c.scene().pathDot(0), c.cfg.hover_height_m),
-                       y_r);
+  // Above the dot along the normal of the dots' plane: the approach comes down along the
+  // estimated normal, so it lands on the dot however steep the board (a point straight above
+  // it would land hover_height_m sin(tilt) up the slope).
+  const Vec3 hover = c.scene().pathDot(0) + c.cfg.hover_height_m * c.scene().prior.plane.upNormal();
+  c.tool.bandReference(c.rig, c.arm.pose(), c.tool.markTarget(c.arm.pose(), hover, 0.0), y_r);
 }
 
 void TransferPhase::step(DrawContext& c, const TickInputs& in) {
