@@ -15,7 +15,7 @@
 // A tilted pen: the felt tip is a sphere of radius r that ends the pen at P along its axis a
 // (from the tip to the cap), its centre at P + r a. It touches the board at its point furthest
 // down the board's up normal n, P + r (a - n), which is P only for a pen on the normal: a pen
-// held vertical on a board tilted by phi touches r sin(phi) down the slope from its axis, and
+// held vertical on a board tilted by phi touches r sin(phi) up the slope from its axis, and
 // r (1 - cos(phi)) higher than P (update() with the axis). That point stands in for P above.
 // The force stays the thesis' spring along base z (2.46) with the drag in the XY projection:
 // the force loop measures and regulates the base-z force (src/force).

@@ -31,3 +31,31 @@ TEST(DrawMission, FifteenHertzAndTiltedBoard) {
     }
   }
 }
+
+// 6-DOF drawing on boards tilted 20 and 30 deg sideways (the low edge beside the holder, which
+// both cameras keep seeing), seeds 1-3: the pen's axis on the estimated normal within 2 deg
+// while it draws, and the default cell's bounds, except the plane's slope: on a steep board the
+// pen's bend under friction (the contact point trails the tool point by mu F / k_t, 0.5 mm)
+// makes the (2.50) rows' heights depend on the direction of motion by p2 times that, 0.1-0.15
+// deg of slope at 30 deg (0.02 deg with a frictionless board), so its bound is twice the
+// default until the estimator models the bend. The 3-DOF servo's numbers on the same boards
+// are in docs/results.md (6-DOF drawing).
+TEST(DrawMission, SixDofOnSteepBoards) {
+  ASSERT_EQ(access(kFirmware.c_str(), X_OK), 0) << kFirmware << " is not built (make all)";
+  std::vector<MissionRun> runs;
+  for (const char* scene : {"tests/scenes/tilted_20deg.json", "tests/scenes/tilted_30deg.json"})
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) runs.emplace_back(scene, seed);
+  runAll(&runs);
+  printWorst("tilted_20deg", runs, 0, 3);
+  printWorst("tilted_30deg", runs, 3, 6);
+  Bounds steep;
+  steep.slope_deg = 2 * Bounds{}.slope_deg;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const char* label = i < 3 ? "tilted_20deg" : "tilted_30deg";
+    printRun(label, runs[i]);
+    expectCompleted(runs[i], steep, label);
+    EXPECT_EQ(num(runs[i].summary, "controller.draw_dof"), 6.0) << label;
+    EXPECT_LE(num(runs[i].summary, "draw.pen_axis_err_deg.max"), 2.0) << label << " seed " << runs[i].seed;
+    EXPECT_GT(num(runs[i].summary, "draw.pen_axis_err_deg.rms"), 0.0) << label;
+  }
+}

@@ -98,7 +98,7 @@ TEST(BoardContact, SpringOf246) {
 }
 
 // The felt's sphere (radius r) on a tilted board: a pen on the normal touches at its end P, as
-// a point tip; a vertical pen on a board tilted by phi touches r sin(phi) down the slope and
+// a point tip; a vertical pen on a board tilted by phi touches r sin(phi) up the slope and
 // r (1 - cos(phi)) above P, and it is in contact exactly when the sphere's centre is nearer the
 // board than r (the geometry, independent of the spring).
 TEST(BoardContact, TiltedPenTouchesOnItsTipSphere) {
@@ -113,7 +113,7 @@ TEST(BoardContact, TiltedPenTouchesOnItsTipSphere) {
     EXPECT_LT((c.touchPoint(p, n) - p).norm(), 1e-15);
     const Vec3 up(0, 0, 1);
     const Vec3 touch = c.touchPoint(p, up);
-    EXPECT_NEAR(touch.y() - p.y(), -r * std::sin(phi), 1e-12);  // down the slope (-y)
+    EXPECT_NEAR(touch.y() - p.y(), r * std::sin(phi), 1e-12);  // up the slope (+y)
     EXPECT_NEAR(touch.x(), p.x(), 1e-15);
     EXPECT_NEAR(touch.z() - p.z(), r * (1.0 - std::cos(phi)), 1e-12);
     // In contact iff the centre P + r a is nearer the board than r, for any axis.
