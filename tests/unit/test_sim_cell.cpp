@@ -15,6 +15,7 @@
 #include "cell/thesis_cell.hpp"
 #include "math/pose.hpp"
 #include "math/rotation.hpp"
+#include "hal/sim/pen_model.hpp"
 #include "support/sim_harness.hpp"
 
 namespace vgfc {
@@ -274,7 +275,11 @@ TEST(SimContact, PressingReadsKzTimesTheDepthThroughTheJr3) {
   // (2.46) at the contact point C, which sticks a few micrometres from under the tool point.
   const Vec3 c = h.world().contact().tip();
   EXPECT_LT((c - tip).head<2>().norm(), 1e-4);
-  EXPECT_NEAR(h.world().contactForce(), s.stiffness_n_per_m * (s.plane.height(c.x(), c.y()) - tip.z()), 1e-9);
+  // The spring acts at the felt's sphere's touch point (r (1 - cos tilt) above the tool point).
+  const Vec3 axis = (h.world().toolPose() * h.world().truth().T_g_p).linear().col(2);
+  const Vec3 touch = h.world().contact().touchPoint(tip, axis);
+  EXPECT_NEAR(touch.z() - tip.z(), sim::kPenTipRadius_m * (axis.z() - s.plane.upNormal().z()), 1e-12);
+  EXPECT_NEAR(h.world().contactForce(), s.stiffness_n_per_m * (s.plane.height(c.x(), c.y()) - touch.z()), 1e-9);
   ASSERT_EQ(h.force_status, hal::ForceStatus::kOk);
   // Sensor axes are g's: z_g points down, the board pushes up: F_z = -F (JR3 count: 1/16384 of 400 N).
   EXPECT_NEAR(h.wrench.force_n.z(), -s.stiffness_n_per_m * depth, 0.03);
