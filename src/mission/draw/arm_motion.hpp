@@ -6,7 +6,10 @@
 // a smooth joint move and a straight Cartesian line at the tool's orientation. No allocation.
 #pragma once
 
+#include <optional>
+
 #include "math/types.hpp"
+#include "robot/lag_estimator.hpp"
 #include "robot/irb2000.hpp"
 #include "servo/moves.hpp"
 #include "servo/trajectory.hpp"
@@ -32,6 +35,11 @@ class ArmMotion {
   // Never: but a NaN must not reach the drives. A non-finite set-point becomes the measured
   // joints; true if it had to.
   bool holdIfNotFinite();
+  // T_rob of (2.45) from this tick's set-point and measured joints (robot/lag_estimator); the
+  // mission feeds it during its first motion.
+  void observeLag() { lag_->step(q_cmd_, q_meas_); }
+  const LagEstimator& lagEstimator() const { return *lag_; }
+  bool lagReady() const { return lag_.has_value(); }
 
   void closeGripper() { gripper_closed_ = true; }
   bool gripperClosed() const { return gripper_closed_; }
@@ -62,6 +70,7 @@ class ArmMotion {
   Joints q_meas_ = Joints::Zero();
   Pose t_meas_ = Pose::Identity();
   Joints q_cmd_ = Joints::Zero();
+  std::optional<LagEstimator> lag_;
   bool gripper_closed_ = false;
   int refusals_ = 0;  // trajectory steps refused in a row
   TrajectoryStatus last_refusal_ = TrajectoryStatus::kOk;
