@@ -46,9 +46,9 @@ TEST(DrawMission, FifteenHertzAndTiltedBoard) {
 // both cameras keep seeing), seeds 1-3: the pen's axis on the estimated normal within 2 deg
 // while it draws, and the default cell's bounds, except the plane's slope: on a steep board the
 // pen's bend under friction (the contact point trails the tool point by mu F / k_t, 0.5 mm)
-// makes the (2.50) rows' heights depend on the direction of motion by p2 times that, 0.1-0.15
-// deg of slope at 30 deg (0.02 deg with a frictionless board), so its bound is twice the
-// default until the estimator models the bend. The 3-DOF servo's numbers on the same boards
+// makes the (2.50) rows' heights depend on the direction of motion by p2 times that, 0.11-0.12
+// deg of slope at 20 deg and 0.17-0.19 at 30 deg (0.012 deg on a frictionless board), so its
+// bound is twice the default until the estimator models the bend. The 3-DOF servo's numbers on the same boards
 // are in docs/results.md (6-DOF drawing).
 TEST(DrawMission, SixDofOnSteepBoards) {
   ASSERT_EQ(access(kFirmware.c_str(), X_OK), 0) << kFirmware << " is not built (make all)";
