@@ -9,6 +9,7 @@
 
 #include "base/units.hpp"
 #include "cell/thesis_cell.hpp"
+#include "hal/sim/pen_model.hpp"
 #include "hal/sim/truth.hpp"
 #include "io/pgm.hpp"
 #include "math/rotation.hpp"
@@ -79,10 +80,17 @@ TEST(SimTruth, ScriptedRunWithKnownErrors) {
   EXPECT_NEAR(g["yaw_err_deg"].get<double>(), 3.0, 0.01);
 
   const nlohmann::json& d = summary["draw"];
-  EXPECT_NEAR(d["line_rms_dev_mm"].get<double>(), 2.0, 0.1);
-  EXPECT_NEAR(d["line_max_dev_mm"].get<double>(), 2.0, 0.15);
-  EXPECT_NEAR(d["dot_err_mm"][0].get<double>(), 2.0, 0.15);
-  EXPECT_NEAR(d["dot_err_mm"][1].get<double>(), 2.0, 0.15);
+  // The vertical pen's felt sphere touches the slightly tilted board r (a - n) from its end
+  // (hal/sim/contact): that much of the 2 mm is across the line, away from it or towards it.
+  const Vec3 axis = (h.world().toolPose() * t_g_p).linear().col(2);
+  const Vec3 touch = sim::kPenTipRadius_m * (axis - s.plane.upNormal());
+  const double expected_mm = 2.0 + 1e3 * side.dot(touch.head<2>());
+  EXPECT_NEAR(d["line_rms_dev_mm"].get<double>(), expected_mm, 0.1);
+  EXPECT_NEAR(d["line_max_dev_mm"].get<double>(), expected_mm, 0.15);
+  EXPECT_NEAR(d["dot_err_mm"][0].get<double>(), expected_mm, 0.15);
+  EXPECT_NEAR(d["dot_err_mm"][1].get<double>(), expected_mm, 0.15);
+  // The true pen's axis against the true normal: the vertical pen on the board's tilt.
+  EXPECT_NEAR(d["pen_axis_err_deg"]["max"].get<double>(), s.plane.tilt() * kDegPerRad, 0.05);
   EXPECT_GT(d["dot_max_err_mm"].get<double>(), 50.0);  // dots 2 and 3 were never drawn to
   // In contact all the "draw" phase, at k_z 5 mm = 2 N, give or take the friction's tilt.
   EXPECT_EQ(d["contact_lost_s"].get<double>(), 0.0);
