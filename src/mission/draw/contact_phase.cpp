@@ -93,11 +93,12 @@ bool ContactControl::step(DrawContext& c, const TickInputs& in, const Vec3& targ
     Vec3 mark = t_meas * c.tool.tipMark();
     c.tool.markFromImages(c.rig, t_meas, v.y, &mark);
     const Vec3 to_dot = target_dot - (mark - t_meas.rotation() * (c.cfg.tip_mark_g - c.cfg.tip_g));
-    // Projected onto the board along the way the force law moves the tip (base z in contact,
-    // 2.47; the normal in the approach): that motion then never changes the reference, so on
-    // a steep board the descent along the normal does not leave the in-plane servo lagging.
+    // Projected onto the board along base z (2.47); in 6-DOF drawing, in the approach, along
+    // the normal the descent follows: that motion then never changes the reference, so on a
+    // steep board the in-plane servo does not lag behind it.
     const Vec3 n = plane.upNormal();
-    const Vec3 d = force_->phase() == force::ContactPhase::kContact ? Vec3(0, 0, 1) : n;
+    const bool along_normal = drawDof(c.params) == 6 && force_->phase() != force::ContactPhase::kContact;
+    const Vec3 d = along_normal ? n : Vec3(0, 0, 1);
     const Vec3 target = mark + to_dot - d * (n.dot(to_dot) / n.dot(d));
     c.tool.bandReference(c.rig, t_meas, target, &v.y_ref);
     // The full target of (2.51): the band where it will be when the tip presses on the dot as

@@ -15,10 +15,12 @@ namespace vgfc::mission::draw {
 void TransferPhase::begin(DrawContext& c) { clock_.enter(Stage::kSettle, c.t_s); }
 
 void TransferPhase::hoverReference(const DrawContext& c, StereoFeatures* y_r) const {
-  // Above the dot along the normal of the dots' plane: the approach comes down along the
-  // estimated normal, so it lands on the dot however steep the board (a point straight above
-  // it would land hover_height_m sin(tilt) up the slope).
-  const Vec3 hover = c.scene().pathDot(0) + c.cfg.hover_height_m * c.scene().prior.plane.upNormal();
+  // 6-DOF drawing: above the dot along the normal of the dots' plane: the approach comes down
+  // along the estimated normal, so it lands on the dot however steep the board (a point
+  // straight above it lands hover_height_m sin(tilt) up the slope). 3-DOF: the thesis' way,
+  // straight above.
+  const Vec3 up = drawDof(c.params) == 6 ? c.scene().prior.plane.upNormal() : Vec3(0, 0, 1);
+  const Vec3 hover = c.scene().pathDot(0) + c.cfg.hover_height_m * up;
   c.tool.bandReference(c.rig, c.arm.pose(), c.tool.markTarget(c.arm.pose(), hover, 0.0), y_r);
 }
 
