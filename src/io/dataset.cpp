@@ -1,12 +1,17 @@
 #include "io/dataset.hpp"
 
+#include <dirent.h>
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
@@ -24,7 +29,7 @@ const char* const kPosesHeader = "index,r11,r12,r13,r21,r22,r23,r31,r32,r33,tx,t
 calib::ChessboardTarget parseTargetJson(const std::string& text, const std::string& name) {
   const Json j = parseJson(text, name, JsonLimits{64 << 10, 4});
   const JsonWhere w{name, ""};
-  const JsonObject o(j, w, {"inner_corners", "square_m"});
+  const JsonObject o(j, w, {"inner_corners", "square_m", "mount"});
   const Json& ic = member(j, "inner_corners", w);
   if (!ic.is_array() || ic.size() != 2) (w / "inner_corners").fail("expected [cols, rows], got " + describe(ic));
   std::array<int, 2> cr{};
@@ -34,6 +39,12 @@ calib::ChessboardTarget parseTargetJson(const std::string& text, const std::stri
   t.rows = cr[1];
   t.square_m = readNumber(member(j, "square_m", w), w / "square_m");
   if (!(t.square_m > 0.0 && t.square_m < 1.0)) (w / "square_m").fail("expected a square size in metres in (0, 1)");
+  if (hasMember(j, "mount")) {
+    const Json& m = j["mount"];
+    if (!m.is_string() || !fromString(m.get<std::string>().c_str(), &t.mount))
+      (w / "mount").fail("expected \"gripper\" (the target on the gripper, cameras fixed) or \"world\" (the target fixed, "
+                         "cameras on the gripper)");
+  }
   return t;
 }
 
@@ -41,6 +52,7 @@ std::string encodeTargetJson(const calib::ChessboardTarget& t) {
   Json j;
   j["inner_corners"] = {t.cols, t.rows};
   j["square_m"] = t.square_m;
+  if (t.mount != calib::TargetMount::kGripper) j["mount"] = toString(t.mount);
   return j.dump(2) + "\n";
 }
 
@@ -119,27 +131,106 @@ std::string datasetImageName(int camera, int index) {
   return buf;
 }
 
-Dataset readDataset(const std::string& dir) {
+namespace {
+
+bool isDirectory(const std::string& path) {
   struct stat st;
-  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-    throw IoError(dir + ": not a dataset directory (expected target.json, poses.csv, cam1/, cam2/)");
+  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+// The images of one camera folder by number: "cam1/7.png" -> 7.
+// Listed with opendir/readdir: libstdc++'s directory_iterator ends the program (std::terminate)
+// when an allocation fails inside its increment, so out of memory could not be reported.
+std::map<int, std::string> cameraImages(const std::string& dir, int camera) {
+  const std::string folder = "cam" + std::to_string(camera + 1);
+  const std::string path = dir + "/" + folder;
+  std::unique_ptr<DIR, int (*)(DIR*)> listing(::opendir(path.c_str()), &::closedir);
+  if (!listing) throw IoError(path + ": cannot list the folder: " + std::strerror(errno));
+  std::map<int, std::string> out;
+  while (const dirent* e = ::readdir(listing.get())) {
+    const std::string name = e->d_name;
+    const std::string rel = folder + "/" + name;
+    struct stat st;
+    if (::stat((dir + "/" + rel).c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+    const std::size_t dot = name.find_last_of('.');
+    if (dot == std::string::npos || dot == 0) continue;
+    std::string ext = name.substr(dot);
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (ext != ".pgm" && ext != ".png" && ext != ".jpg" && ext != ".jpeg") continue;
+    const std::string stem = name.substr(0, dot);
+    if (stem.empty() || stem.size() > 5 || stem.find_first_not_of("0123456789") != std::string::npos)
+      throw IoError(dir + "/" + rel + ": expected an image named by its view's number (NNN.pgm, NNN.png, NNN.jpg)");
+    const int n = std::stoi(stem);
+    const auto [it, fresh] = out.emplace(n, rel);
+    if (!fresh) throw IoError(dir + "/" + rel + ": view " + std::to_string(n) + " has another image, " + it->second);
+  }
+  return out;
+}
+
+}  // namespace
+
+Dataset readDataset(const std::string& dir) {
+  if (!isDirectory(dir))
+    throw IoError(dir + ": not a dataset directory (expected target.json, cam1/ and optionally cam2/, poses.csv)");
   Dataset d;
   d.dir = dir;
   const std::string tj = dir + "/target.json", pc = dir + "/poses.csv";
   d.target = parseTargetJson(readFile(tj, 64 << 10), tj);
-  d.poses = parsePosesCsv(readFile(pc, kMaxPosesBytes), pc);
-  if (d.poses.empty()) throw IoError(pc + ": no poses");
+  if (!isDirectory(dir + "/cam1")) throw IoError(dir + "/cam1: missing (the images of camera 1)");
+  std::array<std::map<int, std::string>, 2> images{cameraImages(dir, 0), {}};
+  d.cameras = isDirectory(dir + "/cam2") ? 2 : 1;
+  if (d.cameras == 2) images[1] = cameraImages(dir, 1);
+  struct stat st;
+  const bool robot = ::stat(pc.c_str(), &st) == 0;
+  if (robot) {
+    d.mode = d.target.mount == calib::TargetMount::kWorld ? calib::RigMode::kEyeInHand : calib::RigMode::kEyeToHand;
+    d.poses = parsePosesCsv(readFile(pc, kMaxPosesBytes), pc);
+    if (d.poses.empty()) throw IoError(pc + ": no poses");
+    for (const DatasetPose& p : d.poses) {
+      DatasetView v;
+      v.index = p.index;
+      v.T_b_g = p.T_b_g;
+      for (int k = 0; k < d.cameras; ++k) {
+        const auto it = images[k].find(p.index);
+        if (it == images[k].end())
+          throw IoError(dir + "/" + datasetImageName(k, p.index) + ": cannot open (no image numbered " + std::to_string(p.index) +
+                        " in cam" + std::to_string(k + 1) + "/ for the pose of poses.csv)");
+        v.image[k] = it->second;
+      }
+      d.views.push_back(v);
+    }
+    return d;
+  }
+  d.mode = d.cameras == 2 ? calib::RigMode::kStereo : calib::RigMode::kCamera;
+  std::map<int, DatasetView> byNumber;
+  for (int k = 0; k < d.cameras; ++k)
+    for (const auto& [n, rel] : images[k]) {
+      byNumber[n].index = n;
+      byNumber[n].image[k] = rel;
+    }
+  for (const auto& [n, v] : byNumber) d.views.push_back(v);
+  if (d.views.empty()) throw IoError(dir + "/cam1: no images (NNN.pgm, NNN.png, NNN.jpg)");
   return d;
 }
 
-PgmImage readDatasetImage(const Dataset& d, int camera, int index) {
-  const std::string path = d.dir + "/" + datasetImageName(camera, index);
-  PgmImage img = readPgm(path);
+void checkCalibrationImageSize(const PgmImage& img, const std::string& path) {
   if (img.width < kMinImageSide || img.height < kMinImageSide)
     throw IoError(path + ": a " + std::to_string(img.width) + "x" + std::to_string(img.height) +
                   " image is too small for a calibration image (at least " + std::to_string(kMinImageSide) +
                   " pixels on a side)");
-  return img;
+}
+
+PgmImage readDatasetImage(const Dataset& d, int camera, int index) {
+  for (const DatasetView& v : d.views)
+    if (v.index == index) {
+      if (v.image[camera].empty())
+        throw IoError(d.dir + "/cam" + std::to_string(camera + 1) + ": no image numbered " + std::to_string(index));
+      const std::string path = d.dir + "/" + v.image[camera];
+      PgmImage img = readPgm(path);
+      checkCalibrationImageSize(img, path);
+      return img;
+    }
+  throw IoError(d.dir + ": no view numbered " + std::to_string(index));
 }
 
 DatasetWriter::DatasetWriter(const std::string& dir, const calib::ChessboardTarget& target)
