@@ -5,6 +5,7 @@
 
 #include "base/units.hpp"
 #include "mission/draw/draw_mission.hpp"
+#include "mission/draw/pen_axis.hpp"
 #include "mission/draw/summary.hpp"
 
 namespace vgfc::mission::draw {
@@ -51,6 +52,7 @@ void DrawMission::summarize(nlohmann::json* summary) const {
   // The servo and the force law run every tick: their sample time is the loop's.
   s["controller"]["servo_rate_hz"] = rate_hz_;
   s["controller"]["force_rate_hz"] = rate_hz_;
+  s["controller"]["draw_dof"] = drawDof(params_);  // the run's settings beside its results
   s["draw"]["force_ref_n"] = contact_.running() ? contact_.controller().settings().force_ref_n : params_.get(kForceRef);
   s["draw"]["time_s"] =
       r.draw_started_s >= 0.0 && r.draw_ended_s >= 0.0 ? json(r.draw_ended_s - r.draw_started_s) : json(nullptr);
