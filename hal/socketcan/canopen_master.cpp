@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace vgfc::hal {
 namespace {
@@ -294,14 +295,24 @@ void CanOpenJoints::read(JointState* state) {
   advancePhase(now);
 
   Joints q_drive, qd_drive;
+  std::array<bool, kJointCount> stale{};
   for (int j = 0; j < kJointCount; ++j) {
     const DriveStatus& d = drives_[static_cast<std::size_t>(j)];
     q_drive[j] = countsToRad(d.actual_counts, config_.scales[static_cast<std::size_t>(j)]);
     qd_drive[j] = countsToRadPerS(d.velocity_counts_s, config_.scales[static_cast<std::size_t>(j)]);
+    // A velocity is a report of one instant: once the drive's TPDO1 is older than the master
+    // tolerates (feedback_timeout_cycles, the bound of feedback_lost), or before the first one,
+    // it is not known. The angle keeps its last report (where the arm was last seen).
+    stale[static_cast<std::size_t>(j)] = !d.feedback_seen || d.cycles_without_feedback > config_.feedback_timeout_cycles;
   }
   state->q_rad = config_.convention.fromDrive(q_drive);
-  // The linkage convention is linear, so speeds convert like angles.
+  // The linkage convention is linear, so speeds convert like angles; a stale speed is NaN, and
+  // so is joint 3's when the linkage couples it to a stale joint 2.
   state->qd_rad_s = config_.convention.fromDrive(qd_drive);
+  constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  for (int j = 0; j < kJointCount; ++j)
+    if (stale[static_cast<std::size_t>(j)]) state->qd_rad_s[j] = kUnknown;
+  if (stale[1] && config_.convention.coupling != 0.0) state->qd_rad_s[2] = kUnknown;
   state->fresh_mask = fresh;
   TimeNs newest = 0;
   for (const auto& d : drives_) newest = d.last_feedback_ns > newest ? d.last_feedback_ns : newest;

@@ -156,6 +156,30 @@ TEST(CanOpenMaster, DeadDriveIsFeedbackLostWithinTwoCyclesOfItsFirstMissedSync) 
   EXPECT_LE(k, 1 + 2);
 }
 
+TEST(CanOpenMaster, ASilentDrivesVelocityIsNotKnownOnceItsFeedbackIsStale) {
+  Rig rig;
+  ASSERT_GT(rig.enable(), 0);
+  rig.hold();
+  for (int j = 0; j < kJointCount; ++j) EXPECT_TRUE(std::isfinite(rig.state.qd_rad_s[j])) << j;
+  rig.drive(4).silence(true);
+  // Within the tolerated missing answers the last report stands; past them (the cycle that
+  // raises feedback_lost) joint 5's velocity is NaN, the others' are still reported.
+  bool was_known_until_the_fault = true;
+  for (int k = 0; k < 10 && !(rig.master->faults().bits & kJointFeedbackLost); ++k) {
+    rig.hold();
+    if (!(rig.master->faults().bits & kJointFeedbackLost)) was_known_until_the_fault &= std::isfinite(rig.state.qd_rad_s[4]);
+  }
+  ASSERT_TRUE(rig.master->faults().bits & kJointFeedbackLost);
+  EXPECT_TRUE(was_known_until_the_fault);
+  EXPECT_TRUE(std::isnan(rig.state.qd_rad_s[4]));
+  for (int j = 0; j < kJointCount; ++j) {
+    if (j == 4) continue;
+    EXPECT_TRUE(std::isfinite(rig.state.qd_rad_s[j])) << j;
+  }
+  // The angle keeps the last report: where the arm was last seen.
+  EXPECT_TRUE(std::isfinite(rig.state.q_rad[4]));
+}
+
 TEST(CanOpenMaster, BusOffWithinOneCycleAndTheDrivesStopOnTheirOwn) {
   Rig rig;
   ASSERT_GT(rig.enable(), 0);
