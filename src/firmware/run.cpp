@@ -16,11 +16,6 @@
 namespace vgfc::firmware {
 namespace {
 
-int fail(int code, const std::string& message) {
-  std::fprintf(stderr, "vgfc: %s\n", message.c_str());
-  return code;
-}
-
 // "SAFE_WS_XMIN 2.5, SAFE_WS_XMAX 2" for the relation "SAFE_WS_XMIN < SAFE_WS_XMAX".
 std::string relationValues(const ParamTable& params, const char* relation) {
   std::string text(relation), out;
@@ -36,6 +31,13 @@ std::string relationValues(const ParamTable& params, const char* relation) {
 }  // namespace
 
 int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
+  // Every refusal is said on stderr; once the run directory is claimed, also in its summary.json.
+  RunDirectory run_dir;
+  const auto fail = [&](int code, const std::string& message) {
+    std::fprintf(stderr, "vgfc: %s\n", message.c_str());
+    run_dir.writeRefusal(board.name, code, message);
+    return code;
+  };
   Options options;
   std::string error;
   if (!parseOptions(argc, argv, &options, &error)) {
@@ -61,7 +63,6 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   // From here on a signal asks for a stop (before the loop: at its first tick), and the run
   // directory is this run's alone.
   installSignalHandlers();
-  RunDirectory run_dir;
   if (!options.out_dir.empty() && !run_dir.claim(options.out_dir, options.force, &error))
     return fail(kExitBadInput, error);
 

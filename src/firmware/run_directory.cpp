@@ -2,12 +2,19 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
 #include <sys/file.h>
 #include <unistd.h>
 #include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "firmware/exit_codes.hpp"
+#include "io/error.hpp"
+#include "io/file.hpp"
 
 namespace vgfc::firmware {
 
@@ -72,7 +79,23 @@ bool RunDirectory::claim(const std::string& dir, bool force, std::string* error)
     *error = "--out " + dir + ": cannot write " + lock_path_ + " (" + std::strerror(errno) + ")";
     return false;
   }
+  dir_ = dir;
   return true;
+}
+
+void RunDirectory::writeRefusal(const char* board, int exit_code, const std::string& message) const {
+  if (fd_ < 0 || dir_.empty()) return;  // claimed: never an earlier run's or another's directory
+  nlohmann::json s;
+  s["ok"] = false;
+  s["board"] = board;
+  s["outcome"] = "refused";
+  s["exit_code"] = exit_code;
+  s["fault"] = {{"kind", exit_code == kExitDeviceMissing ? "device_missing" : "bad_input"}, {"detail", message}};
+  try {
+    io::writeFileAtomic(dir_ + "/summary.json", s.dump(2) + "\n");
+  } catch (const io::IoError& e) {
+    std::fprintf(stderr, "vgfc: %s\n", e.what());
+  }
 }
 
 }  // namespace vgfc::firmware

@@ -23,7 +23,15 @@ class RunDirectory {
   // holds it or it is not empty and force is false; with force, its contents are removed.
   bool claim(const std::string& dir, bool force, std::string* error);
 
+  // For a run refused after the claim, before its loop (a bad board or calibration file, a
+  // device missing): DIR/summary.json with `ok: false`, `outcome: "refused"`, the exit code and
+  // the fault (`bad_input` or `device_missing`, its detail the message naming the file and the
+  // reason), written atomically. Nothing when the directory was not claimed; a failed write is
+  // said on stderr (the exit code stays the refusal's).
+  void writeRefusal(const char* board, int exit_code, const std::string& message) const;
+
  private:
+  std::string dir_;
   std::string lock_path_;
   int fd_ = -1;
 };

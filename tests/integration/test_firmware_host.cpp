@@ -300,6 +300,51 @@ TEST(RunDirectory, AnEarlierRunIsRefusedUnlessForceEmptiesIt) {
   EXPECT_FALSE(fs::exists(dir + "/fault_records.csv"));  // the stale report is gone
 }
 
+// A run refused after its directory was claimed, before its loop: summary.json says why,
+// naming the file and the reason, and nothing else of a run is there.
+TEST(RunDirectory, ARunRefusedBeforeItsLoopLeavesASummarySayingWhy) {
+  if (!built()) return;
+  const std::string tmp = tempDir();
+  const std::string board_file = tmp + "/board.json", calib_file = tmp + "/calib.json";
+  std::ofstream(board_file) << R"({"name": "sim", "rate_hz": 250, "rate_hz_typo": 1})";
+  std::ofstream(calib_file) << R"({"K1": [[1e400, 0, 0], [0, 1, 0], [0, 0, 1]]})";
+  struct Case {
+    std::vector<std::string> args;
+    std::string detail;  // what the fault's detail must name
+  };
+  const std::vector<Case> cases = {
+      {{"--board", board_file}, board_file},
+      {{"--mission", "draw", "--calib", calib_file}, calib_file + ": K1[0][0]"},
+      {{"--param", "SAFE_WS_XMIN=2.5"}, "SAFE_WS_XMIN < SAFE_WS_XMAX"},
+  };
+  for (const Case& c : cases) {
+    const std::string dir = tmp + "/run" + std::to_string(&c - cases.data());
+    Process p;
+    p.args = {kSim, "--quiet", "--out", dir};
+    p.args.insert(p.args.end(), c.args.begin(), c.args.end());
+    const ProcessResult r = run(p);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, c.detail)) << r.err;
+    EXPECT_EQ(filesOf(dir), std::vector<std::string>{"summary.json"});  // no lock, no temporary, no telemetry
+    nlohmann::json s;
+    ASSERT_NO_THROW(s = nlohmann::json::parse(readAll(dir + "/summary.json"))) << dir;
+    EXPECT_EQ(s["ok"], false);
+    EXPECT_EQ(s["outcome"], "refused");
+    EXPECT_EQ(s["exit_code"], 2);
+    EXPECT_EQ(s["fault"]["kind"], "bad_input");
+    const std::string detail = s["fault"]["detail"].get<std::string>();
+    EXPECT_TRUE(contains(detail, c.detail)) << detail;
+    EXPECT_TRUE(contains(r.err, detail)) << r.err;  // the same words as on stderr
+  }
+  // A directory that was not claimed (an earlier run's) gets no summary of the refusal.
+  const std::string earlier = tmp + "/run0";
+  const std::string before = readAll(earlier + "/summary.json");
+  Process p;
+  p.args = {kSim, "--quiet", "--out", earlier, "--board", board_file};
+  EXPECT_EQ(run(p).code, 2);
+  EXPECT_EQ(readAll(earlier + "/summary.json"), before);
+}
+
 TEST(RunDirectory, ASecondProcessIsRefusedNamingTheFirst) {
   if (!built()) return;
   const std::string dir = tempDir() + "/run";
