@@ -233,22 +233,46 @@ $(BENCH_BIN): $(call obj,$(BENCH_SRCS) $(HEAP_SRC)) $(TEST_LIB) $(TOOLS_LIB) $(C
 bench-build: $(BENCH_BIN)
 
 # ---- fuzzing ------------------------------------------------------------------------------
-# The console's command parser under libFuzzer with AddressSanitizer and UBSan (clang).
-# `make fuzz` builds it, `make fuzz-run` runs it FUZZ_SECONDS (60); `make test` runs it as
-# one more test (tests/fuzz/check_console).
+# libFuzzer targets under AddressSanitizer and UBSan (clang): the console's command parser
+# (tests/fuzz/fuzz_console.cpp) and the file readers of src/io and the scene
+# (tests/fuzz/fuzz_<reader>.cpp: scene, calib, board, target, poses, pgm). The readers' code is
+# compiled once, instrumented, into build/fuzz/libvgfc-fuzz.a; a target links what it uses.
+# `make fuzz` builds them; `make fuzz-run` runs each FUZZ_SECONDS (30) from its seeds;
+# `make test` runs each over its seeds once, a regression test of every input kept
+# (tests/fuzz/check_fuzz).
+FUZZ_READERS := scene calib board target poses pgm
 FUZZ_BIN := build/fuzz/fuzz_console
+FUZZ_BINS := $(FUZZ_BIN) $(addprefix build/fuzz/fuzz_,$(FUZZ_READERS))
 FUZZ_CONSOLE_SRCS := tests/fuzz/fuzz_console.cpp $(wildcard src/console/*.cpp) src/base/params.cpp
-FUZZ_FLAGS := -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-              -Wall -Wextra -Wpedantic -Wshadow -Werror
-FUZZ_SECONDS ?= 60
+FUZZ_LIB_SRCS := $(wildcard src/io/*.cpp src/math/*.cpp src/camera/*.cpp src/cell/*.cpp src/robot/*.cpp) \
+                 src/calib/target.cpp src/calib/system.cpp src/calib/zhang.cpp src/calib/least_squares.cpp \
+                 src/calib/parameters.cpp hal/sim/scene.cpp $(wildcard hal/common/*.cpp)
+FUZZ_LIB := build/fuzz/libvgfc-fuzz.a
+FUZZ_WARN := -Wall -Wextra -Wpedantic -Wshadow -Werror
+FUZZ_FLAGS := -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined $(FUZZ_WARN)
+FUZZ_OBJ_FLAGS := -std=c++20 -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined \
+                  $(FUZZ_WARN) -MMD -MP
+FUZZ_SECONDS ?= 30
 $(FUZZ_BIN): $(FUZZ_CONSOLE_SRCS) $(wildcard src/console/*.hpp src/base/*.hpp) hal/serial.hpp
 	@mkdir -p $(@D)
 	$(call say,FUZZ,$@)
 	$(Q)$(CLANGXX) $(CPPFLAGS_ALL) $(FUZZ_FLAGS) $(FUZZ_CONSOLE_SRCS) -o $@
 
-fuzz: $(FUZZ_BIN)
-fuzz-run: $(FUZZ_BIN)
-	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tests/fuzz/check_console
+build/fuzz/obj/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(call say,CXX-F,$<)
+	$(Q)$(CLANGXX) $(CPPFLAGS_ALL) -Itests $(FUZZ_OBJ_FLAGS) -c $< -o $@
+$(FUZZ_LIB): $(patsubst %.cpp,build/fuzz/obj/%.o,$(FUZZ_LIB_SRCS))
+	@rm -f $@
+	$(call say,AR,$@)
+	$(Q)ar rcs $@ $^
+build/fuzz/fuzz_%: build/fuzz/obj/tests/fuzz/fuzz_%.o $(FUZZ_LIB)
+	$(call say,FUZZ,$@)
+	$(Q)$(CLANGXX) $(FUZZ_FLAGS) $< $(FUZZ_LIB) -o $@ $(LDLIBS_ALL)
+
+fuzz: $(FUZZ_BINS)
+fuzz-run: $(FUZZ_BINS)
+	@FUZZ_DIR=build/fuzz FUZZ_SECONDS=$(FUZZ_SECONDS) tests/fuzz/check_fuzz
 
 # ---- the user-facing targets --------------------------------------------------------------
 deps:
@@ -258,7 +282,7 @@ test: deps
 	@tools/check-layers
 	@$(MAKE) --no-print-directory -j$(NPROC) test-build fuzz
 	@$(MAKE) --no-print-directory deb-for-tests
-	@FUZZ_BIN=$(FUZZ_BIN) FUZZ_SECONDS=$(FUZZ_SECONDS) tools/run-tests tests/tools/check_layers_selftest tests/fuzz/check_console $(PACKAGE_TESTS) $(INTEG_BINS) $(SLOW_BINS) $(UNIT_BINS)
+	@FUZZ_DIR=build/fuzz FUZZ_SECONDS=0 tools/run-tests tests/tools/check_layers_selftest tests/fuzz/check_fuzz $(PACKAGE_TESTS) $(INTEG_BINS) $(SLOW_BINS) $(UNIT_BINS)
 
 # The edit loop: the layer check, then only the fast tier is built (what changed) and run.
 # (With CROSS=..., packaging/cross.mk's check runs that tier under the emulator.)
