@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <thread>
 
+#include "io/frame_sequence.hpp"
+
 namespace vgfc::firmware {
 
 namespace {
@@ -48,8 +50,8 @@ bool FrameRecorder::open(const std::string& dir, int cameras, int max_pixels, bo
   }
   const std::string csv = dir + "/frames.csv";
   csv_fd_ = ::open(csv.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  static constexpr char kHeader[] = "camera,sequence,stamp_ns,t_s,file\n";
-  if (csv_fd_ < 0 || !writeAll(csv_fd_, kHeader, sizeof kHeader - 1)) {
+  const std::string header = std::string(io::kFramesHeader) + "\n";
+  if (csv_fd_ < 0 || !writeAll(csv_fd_, header.data(), header.size())) {
     *error = "--record: " + csv + ": cannot create the file (" + std::strerror(errno) + ")";
     return false;
   }
@@ -93,7 +95,7 @@ bool FrameRecorder::offer(int camera, const hal::Frame& frame, double t_s) {
 
 bool FrameRecorder::writeSlot(const Slot& s) {
   char name[32], path[sizeof dir_ + 40], tmp[sizeof dir_ + 48], header[40], line[160];
-  std::snprintf(name, sizeof name, "cam%d/%08u.pgm", s.camera + 1, s.sequence);
+  io::formatFrameFile(name, sizeof name, s.camera + 1, s.sequence);
   std::snprintf(path, sizeof path, "%s/%s", dir_, name);
   std::snprintf(tmp, sizeof tmp, "%s.tmp", path);
   const int h = std::snprintf(header, sizeof header, "P5\n%d %d\n255\n", s.width, s.height);
@@ -105,8 +107,7 @@ bool FrameRecorder::writeSlot(const Slot& s) {
     ::unlink(tmp);
     return false;
   }
-  const int n = std::snprintf(line, sizeof line, "%d,%u,%lld,%.6f,%s\n", s.camera + 1, s.sequence,
-                              static_cast<long long>(s.stamp_ns), s.t_s, name);
+  const int n = io::formatFrameLine(line, sizeof line, s.camera + 1, s.sequence, s.stamp_ns, s.t_s);
   return writeAll(csv_fd_, line, static_cast<std::size_t>(n));
 }
 

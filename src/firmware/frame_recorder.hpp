@@ -4,7 +4,8 @@
 // into a free slot and hands it over; with no slot free the frame is dropped from the record
 // (never from the loop) and counted. The service thread's drain() writes each slot as
 // DIR/cam<k>/<sequence>.pgm (written as .tmp, then renamed) with its line of frames.csv
-// (`camera,sequence,stamp_ns,t_s,file`) and frees it. A simulated board's loop waits for a
+// (`camera,sequence,stamp_ns,t_s,file`: the one recording layout, io/frame_sequence, which
+// vgfc-camera writes too) and frees it. A simulated board's loop waits for a
 // slot instead (its time is simulated; nothing is dropped, as for telemetry). Nothing
 // allocates after open(): fixed buffers and write(2).
 #pragma once

@@ -2,6 +2,7 @@
 // and calib.json: round trips and every bad input named by file and line or key.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -185,21 +186,27 @@ TEST(IoFrameSequence, WriterAndReaderRoundTrip) {
   TempDir d;
   const std::string dir = d.path + "/frames";
   test::Rng rng(91);
-  std::vector<std::uint32_t> sequences;
-  std::vector<std::int64_t> stamps;
-  std::uint32_t seq = 4000000000u;  // near the counter's wrap
+  std::vector<FrameRecord> written;
+  std::array<std::uint32_t, 2> seq = {4000000000u, 17u};  // camera 1 near the counter's wrap
   std::int64_t stamp = 9'000'000'000'000'000'000;
   {
-    FrameSequenceWriter w(dir);
+    FrameSequenceWriter w(dir, 2);
     for (int i = 0; i < 12; ++i) {
-      seq += static_cast<std::uint32_t>(rng.integer(1, 3));
+      const int camera = 1 + static_cast<int>(rng.integer(0, 1));
+      seq[static_cast<std::size_t>(camera - 1)] += static_cast<std::uint32_t>(rng.integer(1, 3));
       stamp += rng.integer(1, 50'000'000);
-      sequences.push_back(seq);
-      stamps.push_back(stamp);
-      w.add(gradient(16 + i, 8).view(), seq, stamp);
+      FrameRecord r;
+      r.camera = camera;
+      r.sequence = seq[static_cast<std::size_t>(camera - 1)];
+      r.stamp_ns = stamp;
+      r.t_s = 0.25 * i;
+      written.push_back(r);
+      w.add(camera, gradient(16 + i, 8).view(), r.sequence, r.stamp_ns, r.t_s);
     }
     EXPECT_FALSE(fs::exists(dir));  // nothing visible before commit
     EXPECT_EQ(w.count(), 12);
+    // A camera's frames follow each other.
+    EXPECT_TRUE(contains(errorOf([&] { w.add(1, gradient(16, 8).view(), seq[0], stamp, 9.0); }), "does not follow"));
     w.commit();
   }
   EXPECT_FALSE(fs::exists(dir + ".partial"));
@@ -207,33 +214,49 @@ TEST(IoFrameSequence, WriterAndReaderRoundTrip) {
   ASSERT_EQ(frames.size(), 12u);
   for (int i = 0; i < 12; ++i) {
     const FrameRecord& f = frames[static_cast<std::size_t>(i)];
-    EXPECT_EQ(f.frame, i);
-    EXPECT_EQ(f.file, frameFileName(i));
-    EXPECT_EQ(f.sequence, sequences[static_cast<std::size_t>(i)]);
-    EXPECT_EQ(f.stamp_ns, stamps[static_cast<std::size_t>(i)]);
+    const FrameRecord& w = written[static_cast<std::size_t>(i)];
+    EXPECT_EQ(f.camera, w.camera);
+    EXPECT_EQ(f.sequence, w.sequence);
+    EXPECT_EQ(f.stamp_ns, w.stamp_ns);
+    EXPECT_DOUBLE_EQ(f.t_s, w.t_s);
+    EXPECT_EQ(f.file, frameFile(w.camera, w.sequence));
     const PgmImage img = readPgm(dir + "/" + f.file);
     EXPECT_EQ(img.width, 16 + i);
     EXPECT_EQ(img.pixels, gradient(16 + i, 8).pixels);
   }
-  EXPECT_EQ(frameFileName(42), "000042.pgm");
-  EXPECT_TRUE(contains(errorOf([&] { FrameSequenceWriter again(dir); }), "already exists"));
-  { FrameSequenceWriter abandoned(d.path + "/other"); }
+  EXPECT_EQ(frameFile(2, 42), "cam2/00000042.pgm");
+  EXPECT_TRUE(contains(errorOf([&] { FrameSequenceWriter again(dir, 1); }), "already exists"));
+  { FrameSequenceWriter abandoned(d.path + "/other", 1); }
   EXPECT_FALSE(fs::exists(d.path + "/other.partial"));
   EXPECT_FALSE(fs::exists(d.path + "/other"));
 }
 
 TEST(IoFrameSequence, MalformedFramesCsvNamesFileAndLine) {
   const std::string h = std::string(kFramesHeader) + "\n";
-  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "0,000000.pgm,7\n", "r/frames.csv"); }),
-            "r/frames.csv:2: expected 4 comma-separated fields, found 3");
-  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "0,000000.pgm,7,-5\n", "r/frames.csv"); }),
+  EXPECT_EQ(h, "camera,sequence,stamp_ns,t_s,file\n");  // the recorder's, which vgfc-track's users read
+  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "1,7,5,0.1\n", "r/frames.csv"); }),
+            "r/frames.csv:2: expected 5 comma-separated fields, found 4");
+  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "1,7,-5,0.1,cam1/00000007.pgm\n", "r/frames.csv"); }),
             "r/frames.csv:2: field 'stamp_ns' must be an integer in [0, 9223372036854775807], found '-5'");
-  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "1,000001.pgm,7,5\n", "r/frames.csv"); }),
-            "r/frames.csv:2: frame 1 out of order (expected 0)");
-  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "0,a.pgm,7,5\n", "r/frames.csv"); }),
-            "r/frames.csv:2: file 'a.pgm' is not frame 0's (000000.pgm)");
+  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "3,7,5,0.1,cam3/00000007.pgm\n", "r/frames.csv"); }),
+            "r/frames.csv:2: field 'camera' must be an integer in [1, 2], found '3'");
+  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "1,7,5,x,cam1/00000007.pgm\n", "r/frames.csv"); }),
+            "r/frames.csv:2: field 't_s' must be a finite number of seconds, found 'x'");
+  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "1,7,5,0.1,a.pgm\n", "r/frames.csv"); }),
+            "r/frames.csv:2: file 'a.pgm' is not camera 1's frame 7 (cam1/00000007.pgm)");
+  EXPECT_EQ(errorOf([&] { parseFramesCsv(h + "1,7,5,0.1,cam1/00000007.pgm\n2,3,5,0.1,cam2/00000003.pgm\n"
+                                             "1,7,6,0.2,cam1/00000007.pgm\n", "r/frames.csv"); }),
+            "r/frames.csv:4: camera 1's frame 7 does not follow its frame 7");
   EXPECT_TRUE(contains(errorOf([&] { parseFramesCsv("frame,file\n", "r/frames.csv"); }), "r/frames.csv:1: expected the header"));
-  EXPECT_EQ(parseFramesCsv(h + "0,000000.pgm,1,2\r\n\n", "r/frames.csv").size(), 1u);
+  EXPECT_EQ(parseFramesCsv(h + "1,7,5,0.100000,cam1/00000007.pgm\r\n\n", "r/frames.csv").size(), 1u);
+  // The recorder's lines are read back.
+  char line[160];
+  formatFrameLine(line, sizeof line, 2, 4294967295u, 123456789, 1.5);
+  const std::vector<FrameRecord> f = parseFramesCsv(h + line, "r/frames.csv");
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].camera, 2);
+  EXPECT_EQ(f[0].sequence, 4294967295u);
+  EXPECT_EQ(f[0].file, "cam2/4294967295.pgm");
 }
 
 TEST(IoCalibFile, RoundTripsEveryKey) {

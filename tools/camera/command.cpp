@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "base/args.hpp"
 #include "base/heap.hpp"
 #include "hal/cameras/camera_set.hpp"
 #include "hal/common/board_config.hpp"
@@ -44,8 +45,9 @@ const char* const kHelp =
     "            dc1394:GUID   an IIDC FireWire camera (\"dc1394:0x0800460200000001\")\n"
     "            1, 2          camera 1 or 2 of the board file given with --board\n"
     "--frames N  frames to grab (1..100000), held in memory during the grab (at most 2048 MiB)\n"
-    "--out DIR   write them into DIR (which must not exist): DIR/000000.pgm ... and DIR/frames.csv\n"
-    "            (frame,file,sequence,stamp_ns), which the vision tools replay\n"
+    "--out DIR   write them into DIR (which must not exist) as vgfc --record does, as camera 1:\n"
+    "            DIR/cam1/<sequence>.pgm and DIR/frames.csv (camera,sequence,stamp_ns,t_s,file);\n"
+    "            vgfc-track DIR/cam1 replays them\n"
     "--board F   take the camera's settings from board file F (camera 1 or 2, or the entry with\n"
     "            the same backend and id); the options below override them\n"
     "--fps, --width, --height, --format (a PFNC name: Mono8, Mono16, BayerRG8, ..., YUV422_8_UYVY),\n"
@@ -73,15 +75,9 @@ bool parseArgs(int argc, const char* const* argv, Args* a, std::string* why) {
       {"--fps", "fps", false},           {"--width", "width", false},          {"--height", "height", false},
       {"--format", "pixel_format", true}, {"--exposure-us", "exposure_us", false}, {"--gain", "gain", false},
       {"--trigger", "trigger", true},     {"--timeout-ms", "frame_timeout_ms", false}};
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        *why = s + " needs a value";
-        return nullptr;
-      }
-      return argv[++i];
-    };
+  for (ArgWalker args(argc, argv); args.next();) {
+    const std::string& s = args.arg();
+    const auto value = [&] { return args.value(why); };
     const Setting* setting = nullptr;
     for (const Setting& k : kSettings)
       if (s == k.option) setting = &k;
@@ -306,11 +302,13 @@ int runCameraCommand(int argc, const char* const* argv, std::ostream& out, std::
   out << "\n";
   if (!a.out.empty() && got > 0) {
     try {
-      io::FrameSequenceWriter w(a.out);
+      // The recording layout of vgfc --record, as camera 1: vgfc-track DIR/cam1 replays it.
+      io::FrameSequenceWriter w(a.out, 1);
       for (std::size_t i = 0; i < got; ++i)
-        w.add({pixels.data() + i * frame_bytes, config.width, config.height, config.width}, sequences[i], stamps[i]);
+        w.add(1, {pixels.data() + i * frame_bytes, config.width, config.height, config.width}, sequences[i], stamps[i],
+              static_cast<double>(stamps[i] - stamps[0]) * 1e-9);
       w.commit();
-      out << "wrote " << got << " frames to " << a.out << " (frames.csv)\n";
+      out << "wrote " << got << " frames to " << a.out << "/cam1 (frames.csv)\n";
     } catch (const io::IoError& e) {
       log << "vgfc-camera: " << e.what() << "\n";
       return 2;

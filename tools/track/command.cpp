@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "base/args.hpp"
 #include "io/error.hpp"
 #include "io/file.hpp"
 #include "mission/draw/draw_config.hpp"
@@ -49,15 +50,9 @@ bool integer(const char* v, int* out) {
 }
 
 bool parseArgs(int argc, const char* const* argv, Args* a, std::string* why) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        *why = s + " needs a value";
-        return nullptr;
-      }
-      return argv[++i];
-    };
+  for (ArgWalker args(argc, argv); args.next();) {
+    const std::string& s = args.arg();
+    const auto value = [&] { return args.value(why); };
     const char* v = nullptr;
     if (s == "-o") {
       if (!(v = value())) return false;
