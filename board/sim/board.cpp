@@ -16,6 +16,7 @@
 #include "hal/posix/posix_clock.hpp"
 #include "hal/sim/assembly.hpp"
 #include "hal/sim/scene.hpp"
+#include "hal/sim/scripted_console.hpp"
 #include "hal/sim/truth.hpp"
 
 namespace vgfc::board {
@@ -32,6 +33,7 @@ struct Devices {
   hal::MonotonicClock wall;
   hal::ConsolePorts console;
   sim::CellAssembly cell;
+  std::optional<sim::ScriptedConsole> script;
 };
 std::optional<Devices> g_devices;
 
@@ -99,6 +101,17 @@ int open(const BoardConfig& config, const Options& options, hal::Hal* hal, std::
       *message = err;
       return firmware::kExitDeviceMissing;
     }
+  }
+  // The scene's operator types in simulated time: no pacing.
+  if (!g_prepared.scene.console_script.empty()) {
+    if (hal->console != nullptr) {
+      *message = "--console and the scene's console_script: the cell has one console";
+      return firmware::kExitBadInput;
+    }
+    d.script.emplace(&d.cell.clock(), g_prepared.scene.console_script);
+    hal->console = &*d.script;
+    if (options.realtime) d.cell.clock().setPacing(&d.wall);
+    return firmware::kExitDone;
   }
   // A person at the console works in wall-clock time; so does --realtime.
   if (options.realtime || hal->console != nullptr) d.cell.clock().setPacing(&d.wall);

@@ -46,14 +46,14 @@ void NullPlatform::report(RealtimeReport* out) const { *out = RealtimeReport{}; 
 
 void SteppedClock::setPacing(Clock* wall) {
   wall_ = wall;
-  if (wall_ != nullptr) wall_start_ = wall_->now() - (now_ - start_);
+  if (wall_ != nullptr) wall_start_ = wall_->now() - (tickNs() - start_);
 }
 
 void SteppedClock::sleepUntil(TimeNs deadline_ns) {
-  if (deadline_ns <= now_) return;
+  if (deadline_ns <= tickNs()) return;
   if (world_ != nullptr) world_->advanceTo(deadline_ns);
-  now_ = deadline_ns;
-  if (wall_ != nullptr) wall_->sleepUntil(wall_start_ + (now_ - start_));
+  now_.store(deadline_ns, std::memory_order_relaxed);
+  if (wall_ != nullptr) wall_->sleepUntil(wall_start_ + (deadline_ns - start_));
 }
 
 }  // namespace vgfc::hal

@@ -4,6 +4,8 @@
 // as the CPU allows; with a pacing clock (--realtime) each step also waits for the wall clock.
 #pragma once
 
+#include <atomic>
+
 #include "hal/clock.hpp"
 
 namespace vgfc::hal {
@@ -23,12 +25,15 @@ class SteppedClock : public Clock {
   // Pace simulated time to this wall clock (null: as fast as possible).
   void setPacing(Clock* wall);
 
-  TimeNs now() override { return now_; }
+  TimeNs now() override { return tickNs(); }
+  // The time of the loop's present tick, from any thread (the sim's scripted console reads it
+  // in the service thread).
+  TimeNs tickNs() const { return now_.load(std::memory_order_relaxed); }
   void sleepUntil(TimeNs deadline_ns) override;
   bool simulated() const override { return true; }
 
  private:
-  TimeNs now_;
+  std::atomic<TimeNs> now_;  // written by the loop's thread only
   TimeNs start_;
   World* world_ = nullptr;
   Clock* wall_ = nullptr;

@@ -158,7 +158,7 @@ void readScene(const Json& root, const std::string& origin, CellScene* s) {
   const JsonWhere top{origin, ""};
   const Obj o(root, top,
               {"name", "seed", "rig", "pen", "board", "contact", "force_sensor", "robot", "target", "controller", "drives",
-               "faults"});
+               "faults", "console_script"});
   o.str("name", &s->name);
   o.integer("seed", &s->seed, 0, (1LL << 53));
   if (const Json* j = o.child("rig"))
@@ -280,6 +280,26 @@ void readScene(const Json& root, const std::string& origin, CellScene* s) {
       FaultSpec spec;
       readFault(f[i], o.where("faults")[i], &spec);
       s->faults.push_back(spec);
+    }
+  }
+  if (o.has("console_script")) {
+    const Json& c = o.at("console_script");
+    const JsonWhere w = o.where("console_script");
+    if (!c.is_array() || c.size() > CellScene::kMaxConsoleLines)
+      w.fail("expected an array of at most " + std::to_string(CellScene::kMaxConsoleLines) + " {\"t_s\", \"line\"} objects");
+    s->console_script.clear();
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const Obj l(c[i], w[i], {"t_s", "line"});
+      if (!l.has("t_s") || !l.has("line")) w[i].fail("expected {\"t_s\": seconds, \"line\": \"a console command\"}");
+      CellScene::ConsoleLine line;
+      l.num("t_s", &line.t_s, 0.0, 1e6);
+      l.str("line", &line.line);
+      if (!s->console_script.empty() && line.t_s < s->console_script.back().t_s)
+        l.where("t_s").fail("expected the lines in time order");
+      if (line.line.size() > CellScene::kMaxConsoleLineChars ||
+          line.line.find_first_of("\r\n") != std::string::npos)
+        l.where("line").fail("expected one line of at most " + std::to_string(CellScene::kMaxConsoleLineChars) + " characters");
+      s->console_script.push_back(line);
     }
   }
   checkScene(*s, top);
@@ -453,6 +473,11 @@ std::string sceneToJson(const CellScene& s) {
   Json faults = Json::array();
   for (const FaultSpec& f : s.faults) faults.push_back(faultToJson(f));
   j["faults"] = faults;
+  if (!s.console_script.empty()) {
+    Json script = Json::array();
+    for (const CellScene::ConsoleLine& l : s.console_script) script.push_back({{"t_s", l.t_s}, {"line", l.line}});
+    j["console_script"] = script;
+  }
   return j.dump(2) + "\n";
 }
 

@@ -138,6 +138,16 @@ struct CellScene {
   hal::DriveQuirks drive_quirks;               // every drive behaves so
 
   std::vector<FaultSpec> faults;
+
+  // An operator at the console in simulated time (the sim board's scripted console): each line
+  // is typed when the run's clock reaches t_s; the run is not paced to the wall clock.
+  struct ConsoleLine {
+    double t_s = 0.0;
+    std::string line;
+  };
+  std::vector<ConsoleLine> console_script;
+  static constexpr std::size_t kMaxConsoleLines = 100000;
+  static constexpr std::size_t kMaxConsoleLineChars = 200;
 };
 
 // The thesis cell with every default filled in.

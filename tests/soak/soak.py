@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """The soak: build/sim/vgfc holds the simulated cell for one simulated hour (lockstep, as fast as
-the machine goes) while this script samples the process' resident memory and open descriptors
-from /proc; then a draw mission on the same binary. It checks that the RSS and the descriptor
-count stay flat after the first simulated minute, that nothing was allocated after the heap seal
-and that no deadline was missed, and prints the numbers docs/results.md quotes.
+the machine goes) with an operator at the console: a command every --console-every-s simulated
+seconds (the scene's console_script, which does not pace the run to the wall clock), cycling
+through the read-only commands, a parameter set and a refused one. Meanwhile this script samples
+the process' resident memory and open descriptors from /proc; then a draw mission on the same
+binary. It checks that every console line got its reply, that the RSS and the descriptor count
+stay flat after the first tenth of the run, that nothing was allocated after the heap seal and
+that no deadline was missed, and prints the numbers docs/results.md quotes.
 
-    python3 tests/soak/soak.py [--hold-s 3600] [--out DIR]      (make soak)
+    python3 tests/soak/soak.py [--hold-s 3600] [--console-every-s 10] [--out DIR]   (make soak)
 """
 import argparse
 import json
@@ -17,6 +20,9 @@ import tempfile
 import time
 
 SIM = "build/sim/vgfc"
+# What the operator types, in turn (docs/console.md); the last one is refused (XMIN above XMAX).
+CONSOLE_LINES = ["status", "joints", "wrench", "perf", "param get SAFE_FORCE_MAX", "features", "plane",
+                 "param set SAFE_FORCE_MAX 55", "param list", "version", "help", "param set SAFE_WS_XMIN 9"]
 
 
 def sample(pid):
@@ -29,10 +35,12 @@ def sample(pid):
         return None
 
 
-def run(args, out_dir):
+def run(sim, args, out_dir, stdout_path=None):
     """Runs the binary, sampling it every 0.2 s; returns (exit code, samples, summary, seconds)."""
     start = time.monotonic()
-    p = subprocess.Popen([SIM] + args + ["--out", out_dir, "--quiet"], stderr=subprocess.PIPE, text=True)
+    stdout = open(stdout_path, "w") if stdout_path else subprocess.DEVNULL
+    p = subprocess.Popen([sim] + args + ["--out", out_dir, "--quiet"], stdout=stdout, stderr=subprocess.PIPE,
+                         text=True)
     samples = []
     while p.poll() is None:
         s = sample(p.pid)
@@ -40,6 +48,8 @@ def run(args, out_dir):
             samples.append((time.monotonic() - start, s[0], s[1]))
         time.sleep(0.2)
     err = p.stderr.read()
+    if stdout_path:
+        stdout.close()
     seconds = time.monotonic() - start
     summary = {}
     path = os.path.join(out_dir, "summary.json")
@@ -54,16 +64,36 @@ def run(args, out_dir):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--hold-s", type=float, default=3600.0, help="simulated seconds of the hold")
+    ap.add_argument("--console-every-s", type=float, default=10.0, help="simulated seconds between console lines")
+    ap.add_argument("--sim", default=SIM, help="the firmware to soak (default build/sim/vgfc)")
     ap.add_argument("--out", help="keep the runs here (default: a temporary directory, removed)")
     a = ap.parse_args()
     base = a.out or tempfile.mkdtemp(prefix="vgfc-soak-")
     failures = []
     try:
+        os.makedirs(base, exist_ok=True)
+        # The operator: a line every console_every_s from the first one to the end of the hold.
+        n_lines = int(a.hold_s / a.console_every_s) - 1
+        script = [{"t_s": round((i + 1) * a.console_every_s, 6), "line": CONSOLE_LINES[i % len(CONSOLE_LINES)]}
+                  for i in range(max(n_lines, 0))]
+        scene = os.path.join(base, "console_scene.json")
+        with open(scene, "w") as f:
+            json.dump({"console_script": script}, f)
+        replies_path = os.path.join(base, "console_replies.txt")
         # One telemetry row every 25 ticks (10 Hz): an hour is 36,000 rows, not 900,000.
-        code, samples, s, secs = run(["--mission", "hold", "--param", f"MIS_HOLD_S={a.hold_s}",
-                                      "--param", "TLM_DECIMATE=25"], os.path.join(base, "hold"))
+        code, samples, s, secs = run(a.sim, ["--mission", "hold", "--scene", scene, "--param", f"MIS_HOLD_S={a.hold_s}",
+                                      "--param", "TLM_DECIMATE=25"], os.path.join(base, "hold"), replies_path)
         if code != 0:
             failures.append(f"hold: exit {code}")
+        with open(replies_path) as f:
+            replies = [line.rstrip("\r\n") for line in f]
+        ok = sum(1 for r in replies if r == "ok")
+        errors = sum(1 for r in replies if r.startswith("error: "))
+        refused = sum(1 for x in script if x["line"] == CONSOLE_LINES[-1])
+        print(f"console: {len(script)} lines typed every {a.console_every_s:g} s simulated, {ok} ok, {errors} errors "
+              f"({refused} expected), {len(replies)} reply lines")
+        if ok + errors != len(script) or errors != refused:
+            failures.append(f"console: {len(script)} lines, {ok} ok and {errors} error replies")
         # Flat: from the first tenth of the run (warm-up: the files' buffers, the first pages) to
         # the last tenth (the end writes its reports and the summary).
         settled = [x for x in samples if secs * 0.1 <= x[0] <= secs * 0.9]
@@ -88,7 +118,7 @@ def main():
         if s.get("ok") is not True or loop.get("heap_allocs_after_seal") != 0 or loop.get("deadline_misses") != 0:
             failures.append("hold: summary not clean")
 
-        code, samples, s, secs = run(["--mission", "draw", "--calib", "tests/scenes/calib_thesis.json", "--trap-fp"],
+        code, samples, s, secs = run(a.sim, ["--mission", "draw", "--calib", "tests/scenes/calib_thesis.json", "--trap-fp"],
                                      os.path.join(base, "draw"))
         loop = s.get("loop", {})
         print(f"draw: exit {code} in {secs:.1f} s wall, sim_time_s {s.get('sim_time_s')}, heap_allocs_after_seal "
