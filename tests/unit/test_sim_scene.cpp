@@ -9,6 +9,7 @@
 #include "base/units.hpp"
 #include "cell/thesis_cell.hpp"
 #include "hal/sim/scene.hpp"
+#include "hal/sim/scripted_console.hpp"
 
 namespace vgfc {
 namespace {
@@ -116,6 +117,12 @@ TEST(SimScene, BadInputNamesTheKey) {
   };
   const Case cases[] = {
       {R"({"rigg": {}})", "bad.json: rigg: unknown key"},
+      {R"({"console_script": {"t_s": 1}})", "bad.json: console_script: expected an array of at most 100000"},
+      {R"({"console_script": [{"t_s": 1}]})", "bad.json: console_script[0]: expected {\"t_s\": seconds"},
+      {R"({"console_script": [{"t_s": 2, "line": "a"}, {"t_s": 1, "line": "b"}]})",
+       "bad.json: console_script[1].t_s: expected the lines in time order"},
+      {R"({"console_script": [{"t_s": 1, "line": "a\nb"}]})", "bad.json: console_script[0].line: expected one line"},
+      {R"({"console_script": [{"t_s": -1, "line": "a"}]})", "bad.json: console_script[0].t_s: expected a number in [0, "},
       {R"({"rig": {"fsp": 30}})", "bad.json: rig.fsp: unknown key"},
       {R"({"rig": {"fps": "thirty"}})", "bad.json: rig.fps: expected a number"},
       {R"({"rig": {"fps": 500}})", "bad.json: rig.fps: expected a number in [1, 120]"},
@@ -162,6 +169,47 @@ TEST(SimScene, BadInputNamesTheKey) {
   CellScene s;
   EXPECT_FALSE(sim::loadScene("/nonexistent/scene.json", &s, &error));
   EXPECT_NE(error.find("/nonexistent/scene.json"), std::string::npos) << error;
+}
+
+// The scripted console types each line once the lockstep clock reaches its time, Enter
+// included, in pieces when the reader's buffer is small, and is closed after the last one.
+TEST(SimScene, TheScriptedConsoleTypesEachLineAtItsSimulatedTime) {
+  CellScene s = sim::defaultScene();
+  std::string error;
+  ASSERT_TRUE(sim::parseScene(R"({"console_script": [{"t_s": 0.5, "line": "status"}, {"t_s": 0.5, "line": "perf"},
+                                                     {"t_s": 2, "line": "param get SAFE_FORCE_MAX"}]})",
+                              "c.json", &s, &error))
+      << error;
+  ASSERT_EQ(s.console_script.size(), 3u);
+  const CellScene again = [&] {
+    CellScene t = sim::defaultScene();
+    EXPECT_TRUE(sim::parseScene(sim::sceneToJson(s), "c.json", &t, &error)) << error;
+    return t;
+  }();
+  ASSERT_EQ(again.console_script.size(), 3u);
+  EXPECT_EQ(again.console_script[2].line, "param get SAFE_FORCE_MAX");
+
+  hal::SteppedClock clock(1'000'000'000);  // the script counts from the clock's time at open
+  sim::ScriptedConsole port(&clock, s.console_script);
+  unsigned char buf[64];
+  std::string typed;
+  auto readAll = [&](int max) {
+    for (int n; (n = port.read(buf, max)) > 0;) typed.append(reinterpret_cast<char*>(buf), static_cast<std::size_t>(n));
+  };
+  clock.sleepUntil(1'499'999'999);
+  readAll(64);
+  EXPECT_EQ(typed, "");
+  clock.sleepUntil(1'500'000'000);
+  readAll(4);
+  EXPECT_EQ(typed, "status\nperf\n");
+  clock.sleepUntil(2'999'000'000);
+  readAll(64);
+  EXPECT_EQ(typed, "status\nperf\n");
+  EXPECT_EQ(port.linesTyped(), 2u);
+  clock.sleepUntil(3'000'000'000);
+  readAll(64);
+  EXPECT_EQ(typed, "status\nperf\nparam get SAFE_FORCE_MAX\n");
+  EXPECT_EQ(port.read(buf, 64), -1);  // the operator has left
 }
 
 }  // namespace
