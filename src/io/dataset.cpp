@@ -87,7 +87,10 @@ std::vector<DatasetPose> parsePosesCsv(const std::string& text, const std::strin
     r << v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9];
     if ((r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-4 || r.determinant() < 0)
       throw IoError(where() + ": r11..r33 are not a rotation (R^T R = I and det R = 1 to 1e-4)");
-    p.T_b_g = makePose(projectToRotation(r), Vec3(v[10], v[11], v[12]));
+    // Kept as written when it is a rotation to rounding, so that a file written from the poses
+    // reads back bit for bit (projecting again moves the last bits); else projected onto SO(3).
+    const bool rotation = (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-12;
+    p.T_b_g = makePose(rotation ? r : projectToRotation(r), Vec3(v[10], v[11], v[12]));
     poses.push_back(p);
   }
   return poses;

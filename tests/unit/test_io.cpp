@@ -161,6 +161,35 @@ TEST(IoDataset, WriterAndReaderRoundTrip) {
   EXPECT_FALSE(fs::exists(d.path + "/other"));
 }
 
+// Found by the poses.csv fuzz target (tests/fuzz/corpus/poses/rotation-off-by-rounding.csv):
+// rotations a few 1e-16 off orthonormal were projected on every read, so poses written from a
+// read file did not read back the same. Now a file written from poses reads back bit for bit,
+// and rotations within 1e-4 still read as the nearest rotation.
+TEST(IoDataset, PosesWrittenFromAReadFileReadBackTheSame) {
+  const std::string text = readFile("tests/fuzz/corpus/poses/rotation-off-by-rounding.csv");
+  const std::vector<DatasetPose> once = parsePosesCsv(text, "poses.csv");
+  const std::string written = encodePosesCsv(once);
+  const std::vector<DatasetPose> again = parsePosesCsv(written, "poses.csv");
+  ASSERT_EQ(again.size(), once.size());
+  for (std::size_t i = 0; i < once.size(); ++i) EXPECT_EQ(again[i].T_b_g.matrix(), once[i].T_b_g.matrix()) << i;
+  EXPECT_EQ(encodePosesCsv(again), written);
+  test::Rng rng(7);
+  for (int k = 0; k < 20; ++k) {
+    DatasetPose p;
+    p.index = k;
+    p.T_b_g = makePose(rotationFromAngleAxis(Vec3(rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3))), Vec3(1, 2, 3));
+    const std::vector<DatasetPose> back = parsePosesCsv(encodePosesCsv({p}), "poses.csv");
+    EXPECT_EQ(back[0].T_b_g.matrix(), p.T_b_g.matrix()) << k;
+    // 5e-5 off: read as the nearest rotation, orthonormal to rounding.
+    Mat3 r = p.T_b_g.linear();
+    r(0, 0) += 5e-5;
+    DatasetPose q = p;
+    q.T_b_g.linear() = r;
+    const Mat3 near = parsePosesCsv(encodePosesCsv({q}), "poses.csv")[0].T_b_g.linear();
+    EXPECT_LT((near.transpose() * near - Mat3::Identity()).cwiseAbs().maxCoeff(), 1e-12) << k;
+  }
+}
+
 TEST(IoDataset, MalformedPosesAndTargetNameFileAndLine) {
   const std::string h = std::string(kPosesHeader) + "\n";
   const std::string row = "0,1,0,0,0,1,0,0,0,1,0.1,0.2,0.3\n";
