@@ -194,6 +194,9 @@ class Firmware : public console::ConsoleBackend {
   // Before the drives follow a command (boot, enabling): disable them and stop at once.
   void stopUnpowered(Outcome o);
   void beginStop(StopKind kind, Outcome outcome);
+  // A signal's stop while the mission runs: the mission's safe exit first (the pen lifted off
+  // the board, Mission::beginSafeExit), then the ramp. False when the mission has none.
+  bool beginRetreat(Outcome outcome);
   // The ramp to rest from enabling, ready or running (false in any other phase), for reason.
   bool stopMission(const char* reason, Outcome outcome);
   void stopStep();
@@ -239,6 +242,10 @@ class Firmware : public console::ConsoleBackend {
   RealtimeStatus realtime_;
   char version_[64] = {};
   StopKind stop_kind_ = StopKind::kRamp;
+  // The first part of a ramp stop: the mission still steps, bringing its tool clear, until it
+  // is (or kRetreatMaxS has passed); the ramp to rest follows.
+  bool retreating_ = false;
+  static constexpr double kRetreatMaxS = 10.0;
   safety::Action handled_action_ = safety::Action::kNone;
   bool start_requested_ = false;
   bool mission_active_ = false;

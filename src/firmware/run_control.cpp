@@ -89,6 +89,7 @@ void Firmware::stopUnpowered(Outcome o) {
 
 void Firmware::beginStop(StopKind kind, Outcome outcome) {
   raiseOutcome(outcome);
+  retreating_ = false;
   if (mission_active_) {
     mission_->stop();
     mission_active_ = false;
@@ -101,10 +102,34 @@ void Firmware::beginStop(StopKind kind, Outcome outcome) {
   setPhase(Phase::kStopping);
 }
 
+bool Firmware::beginRetreat(Outcome outcome) {
+  if (phase_ != Phase::kRunning || !mission_active_ || !mission_->beginSafeExit(hal::toSeconds(t_ns_ - t0_ns_), stop_reason_))
+    return false;
+  raiseOutcome(outcome);
+  event("%s: the mission brings its tool clear first", stop_reason_);
+  stop_kind_ = StopKind::kRamp;
+  retreating_ = true;
+  stop_start_ns_ = t_ns_;
+  setPhase(Phase::kStopping);
+  return true;
+}
+
 void Firmware::stopStep() {
   const double elapsed_s = hal::toSeconds(t_ns_ - stop_start_ns_);
   switch (stop_kind_) {
     case StopKind::kRamp: {
+      if (retreating_) {
+        // The mission's own safe exit, its set-points through the supervisor as when it runs.
+        mission_out_.state = MissionState::kRunning;
+        mission_->step(inputs(), &mission_out_);
+        q_cmd_ = mission_out_.q_cmd_rad;
+        if (mission_out_.state == MissionState::kRunning && elapsed_s < kRetreatMaxS) return;
+        event("%s", mission_out_.state == MissionState::kRunning ? "the mission's safe exit took too long: ramping to rest"
+                                                                   : "the mission's tool is clear: ramping to rest");
+        retreating_ = false;
+        beginStop(StopKind::kRamp, outcome_);  // from this set-point's speed (zero at the end of a retract)
+        return;
+      }
       // Decelerate the largest joint speed at SAFE_STOP_DECEL and the others in proportion, so
       // the arm stops on the straight joint-space line it was following.
       const double decel = params_->get(stop_decel_param_);
@@ -159,6 +184,7 @@ void Firmware::act(Action a) {
     case Action::kEStop:
       hal_.estop->trip();
       hal_.joints->disable();
+      retreating_ = false;
       if (mission_active_) {
         mission_->stop();
         mission_active_ = false;
@@ -184,8 +210,14 @@ void Firmware::act(Action a) {
         stopUnpowered(o);
         return;
       }
-      if (phase_ != Phase::kStopping) beginStop(StopKind::kRamp, o);
-      else raiseOutcome(o);
+      if (phase_ != Phase::kStopping) {
+        // A signal during contact lifts the pen off the board before the ramp (this tick's
+        // command is the mission's own).
+        if (c.kind == FaultKind::kStopRequested && beginRetreat(o)) return;
+        beginStop(StopKind::kRamp, o);
+      } else {
+        raiseOutcome(o);
+      }
       if (stop_kind_ == StopKind::kRamp) stopStep();  // this tick's command is replaced by the ramp
       return;
     }
@@ -213,6 +245,11 @@ void Firmware::takeSignals() {
   event("%s again: quick stop", name);
   raiseOutcome(Outcome::kStopped);
   if (phase_ == Phase::kStopping && stop_kind_ == StopKind::kRamp) {
+    if (retreating_) {
+      retreating_ = false;
+      mission_->stop();
+      mission_active_ = false;
+    }
     hal_.joints->quickStop();
     stop_kind_ = StopKind::kDrives;
     stop_start_ns_ = t_ns_;

@@ -81,6 +81,15 @@ class Mission {
   virtual void step(const TickInputs& in, MissionOutput* out) = 0;
   // The robot is being stopped (a fault, the console): no more steps until start().
   virtual void stop() {}
+  // A stop the operator asked for (a signal) while the arm is sound: a mission whose tool
+  // touches something may first bring it clear (the draw mission lifts the pen off the board).
+  // True if it does: the loop goes on stepping it, through the supervisor, until it reports
+  // kFailed (clear) or a bound of time passes, then stops the robot (stop()). False: at once.
+  virtual bool beginSafeExit(double t_s, const char* why) {
+    (void)t_s;
+    (void)why;
+    return false;
+  }
   // While true the camera watchdog runs.
   virtual bool needsCameras() const { return false; }
   virtual void report(MissionReport* out) const { *out = MissionReport{}; }

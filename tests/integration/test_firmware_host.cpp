@@ -11,12 +11,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "robot/irb2000.hpp"
 #include "support/process.hpp"
 
 namespace vgfc::test {
@@ -164,6 +166,81 @@ TEST(Signals, ADrawRunStopsSmoothlyAndASecondSignalQuickStops) {
                                          SIGTERM, count, 1.5);
     expectStoppedRun(r, dir, "SIGTERM");
     EXPECT_EQ(contains(r.err, "SIGTERM again: quick stop"), count == 2) << r.err;
+  }
+}
+
+// The columns of telemetry.csv by name, every row.
+std::map<std::string, std::vector<double>> columnsOf(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line, cell;
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<double>> cols;
+  std::getline(in, line);
+  for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
+  while (std::getline(in, line)) {
+    std::istringstream r(line);
+    for (std::size_t i = 0; i < names.size() && std::getline(r, cell, ','); ++i) cols[names[i]].push_back(std::strtod(cell.c_str(), nullptr));
+  }
+  return cols;
+}
+
+// SIGTERM while the pen presses on the board: the pen is lifted off along the mission's own
+// retract (the phases' safe exit) before the ramp to rest; the set-point never jumps (no step
+// beyond what the supervisor's speed limit allows in one tick).
+TEST(Signals, ASignalDuringContactLiftsThePenOffTheBoardFirst) {
+  if (!built()) return;
+  const std::string dir = tempDir() + "/run";
+  const ProcessResult r = [&] {
+    Process p;
+    p.args = {kSim, "--mission", "draw", "--calib", "tests/scenes/calib_thesis.json", "--realtime", "--trap-fp",
+              "--out", dir};
+    p.timeout_s = 90;
+    bool sent = false;
+    p.on_output = [&](pid_t pid, const std::string&, const std::string& err) {
+      if (sent || !contains(err, "phase running (draw)")) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(800));  // well inside the contact
+      kill(pid, SIGTERM);
+      sent = true;
+    };
+    ProcessResult res = run(p);
+    EXPECT_TRUE(sent) << "the draw never reached contact: " << res.err;
+    return res;
+  }();
+  expectStoppedRun(r, dir, "SIGTERM");
+  EXPECT_TRUE(contains(r.err, "the mission brings its tool clear first")) << r.err;
+  EXPECT_TRUE(contains(r.err, "the mission's tool is clear: ramping to rest")) << r.err;
+  const auto cols = columnsOf(readAll(dir + "/telemetry.csv"));
+  const std::vector<double>& t = cols.at("t_s");
+  const std::vector<double>& phase = cols.at("phase");
+  ASSERT_GT(t.size(), 100u);
+  std::size_t stop_row = 0;
+  while (stop_row < phase.size() && phase[stop_row] != 4) ++stop_row;  // firmware::Phase::kStopping
+  ASSERT_LT(stop_row, phase.size());
+  ASSERT_GT(stop_row, 50u);
+  // The simulator's true contact force (true_force.csv, t_s,true_force_n): the reference when
+  // the signal came, none from the end of the retract to the end of the run.
+  std::istringstream truth(readAll(dir + "/true_force.csv"));
+  std::string line;
+  std::getline(truth, line);
+  double at_signal = -1.0, last_contact_s = -1.0, end_s = 0.0;
+  while (std::getline(truth, line)) {
+    double ts = 0.0, f = 0.0;
+    if (std::sscanf(line.c_str(), "%lf,%lf", &ts, &f) != 2) continue;
+    if (ts <= t[stop_row]) at_signal = f;
+    if (f > 0.0) last_contact_s = ts;
+    end_s = ts;
+  }
+  EXPECT_GT(at_signal, 1.0) << "not in contact when the signal came";
+  EXPECT_GT(last_contact_s, t[stop_row]);
+  EXPECT_LT(last_contact_s, t[stop_row] + 2.0) << "the pen was not lifted off the board";
+  EXPECT_GT(end_s - last_contact_s, 0.2) << "the run ended as the pen left the board";
+  // No jump: every joint's set-point step within SAFE_SPEED_SCALE (0.5) of its speed limit.
+  const JointLimits limits = irb2000Limits();
+  for (int j = 0; j < 6; ++j) {
+    const std::vector<double>& q = cols.at("qcmd" + std::to_string(j + 1) + "_rad");
+    double worst = 0.0;
+    for (std::size_t i = stop_row; i < q.size(); ++i) worst = std::max(worst, std::fabs(q[i] - q[i - 1]) / (t[i] - t[i - 1]));
+    EXPECT_LE(worst, 0.5 * limits.max_speed_rad_s[j] + 1e-9) << "joint " << j + 1;
   }
 }
 

@@ -115,6 +115,12 @@ void DrawMission::stop() {
   if (machine_.running()) machine_.fail(t_s_, "the robot was stopped by the firmware (a fault or the console)");
 }
 
+bool DrawMission::beginSafeExit(double t_s, const char* why) {
+  if (!machine_.running() || safeExitOf(machine_.phase()) != SafeExit::kRetractThenFail) return false;
+  machine_.abort(t_s, why);
+  return true;
+}
+
 // ---- the phases -------------------------------------------------------------------------------
 
 void DrawMission::beginPhase(DrawPhase p, DrawContext& c) {

@@ -77,6 +77,8 @@ class DrawMission : public Mission {
   void start(const TickInputs& in) override;
   void step(const TickInputs& in, MissionOutput* out) override;
   void stop() override;
+  // With the pen on or near the board (approach, draw): the phases' own safe exit, the retract.
+  bool beginSafeExit(double t_s, const char* why) override;
   bool needsCameras() const override { return true; }
   void report(MissionReport* out) const override;
   const char* const* channelNames() const override;
