@@ -256,6 +256,11 @@ void AravisBus::removeSoftwareTrigger(AravisCamera* camera) {
 void AravisBus::triggerMain(double fps) {
   const long tid = syscall(SYS_gettid);
   heap::markLibraryThread(tid);  // each trigger is a GVCP packet that Aravis allocates
+  // At the camera stream's priority where the system allows: a trigger a loaded machine fires
+  // late lands on the camera's next frame slot with the one after it, and a frame is lost.
+  sched_param sp{};
+  sp.sched_priority = kPriorityCameraStream;
+  pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);  // refused: stays as it is
   Trigger& t = *trigger_;
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / fps));
   auto next = std::chrono::steady_clock::now();

@@ -52,7 +52,7 @@ const char* const kEmulator = "arv-fake-gv-camera-0.8";
 const std::string kTool = "build/tools/vgfc-camera";
 const std::string kRealBoard = "build/irb2000/vgfc";
 constexpr double kFps = 60.0;      // in-process grabs: as fast as a loaded machine keeps up with
-constexpr double kToolFps = 30.0;  // vgfc-camera's rate without --fps or a board file
+constexpr double kToolFps = 60.0;  // the tool's 100 frames at this rate (--fps): 1.7 s
 
 // ---- the network ------------------------------------------------------------------------------
 
@@ -377,8 +377,9 @@ TEST_F(AravisEmulator, PixelFormatsTheEmulatorSends) {
 
 TEST_F(AravisEmulator, SoftwareTriggerSetsTheRate) {
   // Free running, the emulator would send 60 fps; triggered at 10 fps it sends 10 (each trigger
-  // served on its internal 25 Hz tick, so the intervals are 80 or 120 ms, and ten of them span
-  // 1 s give or take one tick).
+  // served on its internal 25 Hz tick, so the intervals are 80 or 120 ms). Twenty intervals
+  // span 2 s give or take a tick; a trigger the loaded machine fires late moves one frame by
+  // a 40 ms tick, 2 % of the span, so the 10 % bound holds through a few of them.
   hal::AravisBus bus;
   hal::CameraConfig c = emulatorCamera();
   c.trigger = hal::CameraTrigger::kSoftware;
@@ -386,11 +387,11 @@ TEST_F(AravisEmulator, SoftwareTriggerSetsTheRate) {
   hal::AravisCamera cam;
   char err[256];
   ASSERT_TRUE(cam.open(bus, c, err, sizeof err)) << err;
-  const Grab g = grabFrames(cam, 11, 5.0, Pattern::kMono8Ramp);
-  ASSERT_EQ(g.frames, 11) << cam.error();
+  const Grab g = grabFrames(cam, 21, 6.0, Pattern::kMono8Ramp);
+  ASSERT_EQ(g.frames, 21) << cam.error();
   EXPECT_EQ(g.off_pattern, 0);
   const double span_s = static_cast<double>(g.stamp.back() - g.stamp.front()) * 1e-9;
-  EXPECT_NEAR(10.0 / span_s, 10.0, 1.0);
+  EXPECT_NEAR(20.0 / span_s, 10.0, 1.0);
   EXPECT_EQ(g.loop_allocations, 0u);  // the trigger thread is Aravis' work, not the loop's
 }
 
@@ -487,7 +488,7 @@ TEST_F(AravisEmulator, ToolListsTheEmulatorAndGrabsAHundredFramesAsTheDoneCriter
   const std::string dir = tempDir() + "/frames";
   ChildProcess list, tool;
   ASSERT_TRUE(list.start({kTool, "--list"}));
-  ASSERT_TRUE(tool.start({kTool, "aravis:Aravis-Fake-GV01", "--frames", "100", "--out", dir}));
+  ASSERT_TRUE(tool.start({kTool, "aravis:Aravis-Fake-GV01", "--frames", "100", "--fps", "60", "--out", dir}));
   hal::AravisBus bus;
   const hal::AravisDevice* d = bus.find("Aravis-Fake-GV01");
   ASSERT_NE(d, nullptr) << "discovery on " << g_network << " found " << bus.devices().size() << " devices";
@@ -544,7 +545,9 @@ TEST_F(AravisEmulator, EmulatorKilledOrRestartedMidGrab) {
   for (const bool restart : {false, true}) {
     SCOPED_TRACE(restart ? "killed and restarted" : "killed");
     ChildProcess tool;
-    ASSERT_TRUE(tool.start({kTool, "aravis:127.0.0.1", "--frames", "300"}));
+    // A 400 ms frame timeout (the default is 1 s) finds the loss sooner; the criterion is the
+    // exit within 2 s of the kill.
+    ASSERT_TRUE(tool.start({kTool, "aravis:127.0.0.1", "--frames", "300", "--timeout-ms", "400"}));
     const double deadline = monotonicSeconds() + 10.0;
     while (tool.outputSoFar().find("camera aravis:127.0.0.1: ") == std::string::npos && monotonicSeconds() < deadline)
       sleepSeconds(0.02);  // until the tool has the camera
