@@ -175,7 +175,8 @@ TEST(SimBinary, DegenerateOrForeignCalibrationsExitTwoUnderTrapFp) {
     nlohmann::json c = good;
     k.spoil(&c);
     write(dir + "/calib.json", c.dump());
-    const Outcome r = vgfc("--mission draw --trap-fp --quiet --calib " + dir + "/calib.json --out " + dir + "/run");
+    // --force: each refusal leaves its summary.json in the run directory.
+    const Outcome r = vgfc("--mission draw --trap-fp --quiet --calib " + dir + "/calib.json --force --out " + dir + "/run");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find(dir + "/calib.json"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(k.says), std::string::npos) << r.err << "\nwanted: " << k.says;
@@ -185,7 +186,7 @@ TEST(SimBinary, DegenerateOrForeignCalibrationsExitTwoUnderTrapFp) {
   const std::size_t at = text.find("\"rms_px\":") + 9;
   text = text.substr(0, at) + "1e400" + text.substr(text.find_first_of(",}", at));
   write(dir + "/calib.json", text);
-  const Outcome r = vgfc("--mission draw --trap-fp --quiet --calib " + dir + "/calib.json --out " + dir + "/run");
+  const Outcome r = vgfc("--mission draw --trap-fp --quiet --calib " + dir + "/calib.json --force --out " + dir + "/run");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("rms_px"), std::string::npos) << r.err;
 }
