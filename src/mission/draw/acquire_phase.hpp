@@ -25,6 +25,7 @@ class AcquirePhase {
   Stage stage() const { return clock_.stage(); }
 
  private:
+  void useRobotLag(DrawContext& c);
   // A pose above the holder from which the grasp servo starts: the pre-grasp as the
   // calibration sees it, offset by DrawConfig::ready_offset_b and ready_yaw_offset_rad (less
   // and less) until the gripper's dots are inside both images and the arm reaches it.

@@ -131,4 +131,12 @@ void FeatureTracks::feed(Tracked o, const StereoRig& rig, const ToolView& tool, 
   }
 }
 
+void FeatureTracks::setRobotLag(double lag_s) {
+  for (FeatureTracker* tr : {&dots_, &band_}) {
+    TrackerConfig c = tr->config();
+    c.model.time_constant_s = lag_s;
+    tr->configure(c);
+  }
+}
+
 }  // namespace vgfc::mission::draw
