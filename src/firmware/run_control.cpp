@@ -229,7 +229,9 @@ void Firmware::takeSignals() {
   const int n = config_.signals->count.load(std::memory_order_acquire);
   if (n == signals_seen_) return;
   const bool first = signals_seen_ == 0;
-  signals_seen_ = n;
+  // The first one on its own: a second that came before this tick is taken as "again" at the
+  // next one, once the stop has begun.
+  signals_seen_ = first ? 1 : n;
   const int sig = config_.signals->last.load(std::memory_order_relaxed);
   const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : sig == SIGHUP ? "SIGHUP" : "a signal";
   if (first) {
