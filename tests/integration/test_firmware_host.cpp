@@ -11,12 +11,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "robot/irb2000.hpp"
 #include "support/process.hpp"
 
 namespace vgfc::test {
@@ -167,6 +169,81 @@ TEST(Signals, ADrawRunStopsSmoothlyAndASecondSignalQuickStops) {
   }
 }
 
+// The columns of telemetry.csv by name, every row.
+std::map<std::string, std::vector<double>> columnsOf(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line, cell;
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<double>> cols;
+  std::getline(in, line);
+  for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
+  while (std::getline(in, line)) {
+    std::istringstream r(line);
+    for (std::size_t i = 0; i < names.size() && std::getline(r, cell, ','); ++i) cols[names[i]].push_back(std::strtod(cell.c_str(), nullptr));
+  }
+  return cols;
+}
+
+// SIGTERM while the pen presses on the board: the pen is lifted off along the mission's own
+// retract (the phases' safe exit) before the ramp to rest; the set-point never jumps (no step
+// beyond what the supervisor's speed limit allows in one tick).
+TEST(Signals, ASignalDuringContactLiftsThePenOffTheBoardFirst) {
+  if (!built()) return;
+  const std::string dir = tempDir() + "/run";
+  const ProcessResult r = [&] {
+    Process p;
+    p.args = {kSim, "--mission", "draw", "--calib", "tests/scenes/calib_thesis.json", "--realtime", "--trap-fp",
+              "--out", dir};
+    p.timeout_s = 90;
+    bool sent = false;
+    p.on_output = [&](pid_t pid, const std::string&, const std::string& err) {
+      if (sent || !contains(err, "phase running (draw)")) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(800));  // well inside the contact
+      kill(pid, SIGTERM);
+      sent = true;
+    };
+    ProcessResult res = run(p);
+    EXPECT_TRUE(sent) << "the draw never reached contact: " << res.err;
+    return res;
+  }();
+  expectStoppedRun(r, dir, "SIGTERM");
+  EXPECT_TRUE(contains(r.err, "the mission brings its tool clear first")) << r.err;
+  EXPECT_TRUE(contains(r.err, "the mission's tool is clear: ramping to rest")) << r.err;
+  const auto cols = columnsOf(readAll(dir + "/telemetry.csv"));
+  const std::vector<double>& t = cols.at("t_s");
+  const std::vector<double>& phase = cols.at("phase");
+  ASSERT_GT(t.size(), 100u);
+  std::size_t stop_row = 0;
+  while (stop_row < phase.size() && phase[stop_row] != 4) ++stop_row;  // firmware::Phase::kStopping
+  ASSERT_LT(stop_row, phase.size());
+  ASSERT_GT(stop_row, 50u);
+  // The simulator's true contact force (true_force.csv, t_s,true_force_n): the reference when
+  // the signal came, none from the end of the retract to the end of the run.
+  std::istringstream truth(readAll(dir + "/true_force.csv"));
+  std::string line;
+  std::getline(truth, line);
+  double at_signal = -1.0, last_contact_s = -1.0, end_s = 0.0;
+  while (std::getline(truth, line)) {
+    double ts = 0.0, f = 0.0;
+    if (std::sscanf(line.c_str(), "%lf,%lf", &ts, &f) != 2) continue;
+    if (ts <= t[stop_row]) at_signal = f;
+    if (f > 0.0) last_contact_s = ts;
+    end_s = ts;
+  }
+  EXPECT_GT(at_signal, 1.0) << "not in contact when the signal came";
+  EXPECT_GT(last_contact_s, t[stop_row]);
+  EXPECT_LT(last_contact_s, t[stop_row] + 2.0) << "the pen was not lifted off the board";
+  EXPECT_GT(end_s - last_contact_s, 0.2) << "the run ended as the pen left the board";
+  // No jump: every joint's set-point step within SAFE_SPEED_SCALE (0.5) of its speed limit.
+  const JointLimits limits = irb2000Limits();
+  for (int j = 0; j < 6; ++j) {
+    const std::vector<double>& q = cols.at("qcmd" + std::to_string(j + 1) + "_rad");
+    double worst = 0.0;
+    for (std::size_t i = stop_row; i < q.size(); ++i) worst = std::max(worst, std::fabs(q[i] - q[i - 1]) / (t[i] - t[i - 1]));
+    EXPECT_LE(worst, 0.5 * limits.max_speed_rad_s[j] + 1e-9) << "joint " << j + 1;
+  }
+}
+
 TEST(Sigpipe, StderrIntoAClosedPipeIsNotFatal) {
   if (!built()) return;
   const std::string dir = tempDir() + "/run";
@@ -298,6 +375,51 @@ TEST(RunDirectory, AnEarlierRunIsRefusedUnlessForceEmptiesIt) {
   EXPECT_EQ(r.code, 0) << r.err;
   expectFinished(dir);
   EXPECT_FALSE(fs::exists(dir + "/fault_records.csv"));  // the stale report is gone
+}
+
+// A run refused after its directory was claimed, before its loop: summary.json says why,
+// naming the file and the reason, and nothing else of a run is there.
+TEST(RunDirectory, ARunRefusedBeforeItsLoopLeavesASummarySayingWhy) {
+  if (!built()) return;
+  const std::string tmp = tempDir();
+  const std::string board_file = tmp + "/board.json", calib_file = tmp + "/calib.json";
+  std::ofstream(board_file) << R"({"name": "sim", "rate_hz": 250, "rate_hz_typo": 1})";
+  std::ofstream(calib_file) << R"({"K1": [[1e400, 0, 0], [0, 1, 0], [0, 0, 1]]})";
+  struct Case {
+    std::vector<std::string> args;
+    std::string detail;  // what the fault's detail must name
+  };
+  const std::vector<Case> cases = {
+      {{"--board", board_file}, board_file},
+      {{"--mission", "draw", "--calib", calib_file}, calib_file + ": K1[0][0]"},
+      {{"--param", "SAFE_WS_XMIN=2.5"}, "SAFE_WS_XMIN < SAFE_WS_XMAX"},
+  };
+  for (const Case& c : cases) {
+    const std::string dir = tmp + "/run" + std::to_string(&c - cases.data());
+    Process p;
+    p.args = {kSim, "--quiet", "--out", dir};
+    p.args.insert(p.args.end(), c.args.begin(), c.args.end());
+    const ProcessResult r = run(p);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, c.detail)) << r.err;
+    EXPECT_EQ(filesOf(dir), std::vector<std::string>{"summary.json"});  // no lock, no temporary, no telemetry
+    nlohmann::json s;
+    ASSERT_NO_THROW(s = nlohmann::json::parse(readAll(dir + "/summary.json"))) << dir;
+    EXPECT_EQ(s["ok"], false);
+    EXPECT_EQ(s["outcome"], "refused");
+    EXPECT_EQ(s["exit_code"], 2);
+    EXPECT_EQ(s["fault"]["kind"], "bad_input");
+    const std::string detail = s["fault"]["detail"].get<std::string>();
+    EXPECT_TRUE(contains(detail, c.detail)) << detail;
+    EXPECT_TRUE(contains(r.err, detail)) << r.err;  // the same words as on stderr
+  }
+  // A directory that was not claimed (an earlier run's) gets no summary of the refusal.
+  const std::string earlier = tmp + "/run0";
+  const std::string before = readAll(earlier + "/summary.json");
+  Process p;
+  p.args = {kSim, "--quiet", "--out", earlier, "--board", board_file};
+  EXPECT_EQ(run(p).code, 2);
+  EXPECT_EQ(readAll(earlier + "/summary.json"), before);
 }
 
 TEST(RunDirectory, ASecondProcessIsRefusedNamingTheFirst) {
