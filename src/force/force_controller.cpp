@@ -74,6 +74,10 @@ bool checkForceSettings(const ForceSettings& s, const char** bad_key) {
       {positive(s.stiffness.slope_prior), "stiffness.slope_prior > 0"},
       {positive(s.stiffness.intercept_prior_n), "stiffness.intercept_prior_n > 0"},
       {positive(s.stiffness.use_below_relative_sigma), "stiffness.use_below_relative_sigma > 0"},
+      {s.mode == ForceMode::kDirect || s.mode == ForceMode::kImpedance, "mode direct or impedance"},
+      {positive(s.impedance.damping_ratio), "impedance.damping_ratio > 0"},
+      {positive(s.impedance.bandwidth_lag_fraction), "impedance.bandwidth_lag_fraction > 0"},
+      {nonNegative(s.impedance.stiffness_ratio), "impedance.stiffness_ratio >= 0"},
   };
   for (const Check& c : checks) {
     if (!c.ok) {
@@ -227,11 +231,65 @@ double ForceController::probeReference() {
 
 Vec3 ForceController::contactVelocity(const ForceInput& in) {
   const double force_ref = probeReference();
+  const Vec2 xy = in.vision_valid ? in.vision_xy_dot : Vec2::Zero();
+  if (s_.mode == ForceMode::kImpedance) {
+    // The reference path moves with the vision along the estimated board (2.48); the set-point
+    // leaves it along the normal by the target impedance's z.
+    const Vec3 along = s_.vision_feed_forward ? combinedLaw(0.0, xy, plane_.plane()) : Vec3(xy.x(), xy.y(), 0.0);
+    return along + impedanceNormalVelocity(in, force_ref) * plane_.plane().upNormal();
+  }
   const double vz = forceLawVelocity(force_ref, signal_.last().filtered_n, gain(),
                                      pushLimit(), s_.release_speed_m_s);  // (2.47)
-  const Vec2 xy = in.vision_valid ? in.vision_xy_dot : Vec2::Zero();
   if (!s_.vision_feed_forward) return Vec3(xy.x(), xy.y(), vz);
   return combinedLaw(vz, xy, plane_.plane());  // (2.49)
+}
+
+double ForceController::impedanceDepth(double force_ref_n, const BoardPlane& plane) const {
+  // The spring of (2.46) along base z gives F_r F_r / k_z below the surface (the k_z the
+  // plane's (2.50) rows carry, so that the reference and the surface agree); along the normal
+  // that is n_z times as far.
+  return force_ref_n * plane.upNormal().z() / stiffness();
+}
+
+void ForceController::startImpedance(const ForceInput& in) {
+  // The set-point, not the tool, is what the admittance moves: the arm's lag (2.45) leaves it
+  // v T_rob ahead of the tool moving at the last command's v. The rate is the last command's,
+  // so the command does not jump at the hand-over.
+  impedance_k_ = gainStiffness();
+  impedance_lag_ = lag_s_;
+  impedance_.setDesign(designImpedance(impedance_k_, s_.impedance.bandwidth_lag_fraction / lag_s_,
+                                       s_.impedance.damping_ratio, s_.impedance.stiffness_ratio),
+                       s_.period_s);
+  impedance_plane_ = plane_.plane();
+  impedance_depth_ = impedanceDepth(s_.force_ref_n, impedance_plane_);
+  const double rate = last_velocity_b_.dot(impedance_plane_.upNormal());
+  impedance_.reset(impedance_plane_.distanceAbove(in.tool_b) + impedance_depth_ + rate * lag_s_, rate);
+}
+
+double ForceController::impedanceNormalVelocity(const ForceInput& in, double force_ref_n) {
+  // The design follows the k_z the gain uses (the nominal until the estimate departs from it)
+  // and the identified lag.
+  const double k = gainStiffness();
+  if (std::abs(k - impedance_k_) > 1e-3 * impedance_k_ || lag_s_ != impedance_lag_) {
+    impedance_k_ = k;
+    impedance_lag_ = lag_s_;
+    impedance_.setDesign(designImpedance(k, s_.impedance.bandwidth_lag_fraction / lag_s_, s_.impedance.damping_ratio,
+                                         s_.impedance.stiffness_ratio),
+                         s_.period_s);
+  }
+  // The reference is F_r / k_z below the estimated surface: as the estimate (2.50-2.51), k_z or
+  // F_r (the probe) change, it moves, and the set-point's deviation from it with it.
+  const BoardPlane plane = plane_.plane();
+  const double depth = impedanceDepth(force_ref_n, plane);
+  const double surface_up = impedance_plane_.distanceAbove(in.tool_b) - plane.distanceAbove(in.tool_b);
+  impedance_.shift(-(surface_up - (depth - impedance_depth_)));
+  impedance_plane_ = plane;
+  impedance_depth_ = depth;
+  // M z'' + D z' + K z = F - F_r, F the same filtered force as the direct law's, within the
+  // direct law's speed limits toward and away from the board.
+  impedance_.step(signal_.last().filtered_n - force_ref_n);
+  impedance_.limitRate(-pushLimit(), s_.release_speed_m_s);
+  return impedance_.rate();
 }
 
 void ForceController::updateEstimates(const ForceInput& in) {
@@ -315,6 +373,7 @@ ForceCommand ForceController::step(const ForceInput& in) {
           }
           probed_ = true;
         }
+        if (s_.mode == ForceMode::kImpedance) startImpedance(in);
         v = contactVelocity(in);
       } else if (phase_ == ContactPhase::kApproach) {
         // Far from the board the pen is surely free: every sample refines the tare.
@@ -341,6 +400,7 @@ ForceCommand ForceController::step(const ForceInput& in) {
   const double speed = v.norm();
   if (speed > s_.max_speed_m_s) v *= s_.max_speed_m_s / speed;
   if (!v.allFinite()) return faultCommand(ForceStatus::kNonFiniteCommand);
+  last_velocity_b_ = v;
   ForceCommand c;
   c.velocity_b = v;
   c.phase = phase_;

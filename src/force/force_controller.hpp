@@ -30,13 +30,22 @@
 #include "base/named_enum.hpp"
 #include "force/force_law.hpp"
 #include "force/force_signal.hpp"
+#include "force/impedance.hpp"
 #include "force/plane_estimator.hpp"
 #include "force/stiffness_estimator.hpp"
 #include "math/types.hpp"
 
 namespace vgfc::force {
 
+// The law in contact: the direct force law (2.47) or a target impedance in admittance form
+// around the vision trajectory (force/impedance.hpp); both with the feed-forward (2.48-2.49).
+#define VGFC_FORCE_FORCE_MODE(X) \
+  X(kDirect, "direct")           \
+  X(kImpedance, "impedance")
+VGFC_NAMED_ENUM(ForceMode, int, VGFC_FORCE_FORCE_MODE)
+
 struct ForceSettings {
+  ForceMode mode = ForceMode::kDirect;
   double period_s = 0.004;                // control period h (250 Hz)
   double force_ref_n = 2.0;               // F_r
   double gain_m_per_n_s = 0.00625;        // K_F of (2.47) at the nominal k_z and robot_lag_s:
@@ -67,6 +76,7 @@ struct ForceSettings {
   ContactDetectorSettings detector;
   PlaneEstimatorSettings plane;
   StiffnessSettings stiffness;
+  ImpedanceSettings impedance;            // with mode kImpedance
 };
 
 // Checks every setting; on failure names the key in *bad_key and returns false. Init only.
@@ -154,6 +164,9 @@ class ForceController {
   Vec3 returnVelocity(const ForceInput& in) const;
   Vec3 contactVelocity(const ForceInput& in);
   double probeReference();
+  void startImpedance(const ForceInput& in);
+  double impedanceNormalVelocity(const ForceInput& in, double force_ref_n);
+  double impedanceDepth(double force_ref_n, const BoardPlane& plane) const;
   double coastSafeSpeed() const;
   void updateEstimates(const ForceInput& in);
 
@@ -174,6 +187,13 @@ class ForceController {
   int probe_settle_left_ = 0;
   bool probe_raised_ = false;
   bool probed_ = false;
+  Vec3 last_velocity_b_ = Vec3::Zero();  // the last command sent (the set-point's rate)
+  // Impedance mode: the target's state, the k_z and T_rob it was designed for, and the plane
+  // and the depth of the reference path at the last tick (their changes move the reference).
+  ImpedanceFilter impedance_;
+  double impedance_k_ = 0.0, impedance_lag_ = 0.0;
+  BoardPlane impedance_plane_;
+  double impedance_depth_ = 0.0;
 };
 
 }  // namespace vgfc::force
