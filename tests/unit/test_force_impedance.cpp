@@ -197,7 +197,9 @@ TEST(Impedance, ControllerHoldsTheReferenceForceOnTheModels) {
         EXPECT_LT(r.rms_n, 0.3) << what;
         // (The soft contact's probe, F_r down to 1 N with the nominal's gain, may lose the pen
         // briefly in either mode: counted, not bounded.)
-        if (c.world_k >= 400) EXPECT_EQ(r.losses, 0) << what;
+        if (c.world_k >= 400) {
+          EXPECT_EQ(r.losses, 0) << what;
+        }
         worst.losses += r.losses;
         worst.peak_n = std::max(worst.peak_n, r.peak_n);
         worst.rms_n = std::max(worst.rms_n, r.rms_n);
