@@ -74,6 +74,7 @@ int prepare(const Options& options, BoardConfig* config, mission::MissionContext
   }
   context->rate_hz = s.rate_hz;
   context->force_ref_n = s.force_ref_n;
+  context->force_mode = s.force_mode;
   context->seed = s.seed;
   context->scene_name = s.name;
   return firmware::kExitDone;

@@ -7,6 +7,7 @@
 
 #include "base/units.hpp"
 #include "cell/thesis_cell.hpp"
+#include "force/force_controller.hpp"
 #include "io/file.hpp"
 #include "io/json.hpp"
 #include "math/pose.hpp"
@@ -253,9 +254,16 @@ void readScene(const Json& root, const std::string& origin, CellScene* s) {
     t.pose("T_g_t", &s->T_g_t);
   }
   if (const Json* j = o.child("controller")) {
-    const Obj c(*j, top / "controller", {"rate_hz", "force_ref_n"});
+    const Obj c(*j, top / "controller", {"rate_hz", "force_ref_n", "force_mode"});
     c.integer("rate_hz", &s->rate_hz, 1, 1000);
     c.num("force_ref_n", &s->force_ref_n, 0.0, 50.0);
+    if (c.has("force_mode")) {
+      const Json& m = c.at("force_mode");
+      force::ForceMode mode;
+      if (!m.is_string() || !force::fromString(m.get<std::string>().c_str(), &mode))
+        c.where("force_mode").fail("expected \"direct\" or \"impedance\"");
+      s->force_mode = static_cast<int>(mode);
+    }
   }
   if (const Json* j = o.child("drives")) {
     const Obj d(*j, top / "drives", {"quirks"});
@@ -444,7 +452,9 @@ std::string sceneToJson(const CellScene& s) {
                  {"square_m", s.target_square_m},
                  {"border_m", s.target_border_m},
                  {"T_g_t", io::poseToJson(s.T_g_t)}};
-  j["controller"] = {{"rate_hz", s.rate_hz}, {"force_ref_n", s.force_ref_n}};
+  j["controller"] = {{"rate_hz", s.rate_hz},
+                     {"force_ref_n", s.force_ref_n},
+                     {"force_mode", force::toString(static_cast<force::ForceMode>(s.force_mode))}};
   Json quirks = Json::array();
   if (s.drive_quirks.sdo_no_size) quirks.push_back("sdo_no_size");
   if (s.drive_quirks.fixed_pdo_mapping) quirks.push_back("fixed_pdo_mapping");

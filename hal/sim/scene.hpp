@@ -21,7 +21,7 @@
 //            read q_true - offset), link_error_m {d1_m, a1_m, a2_m, a3_m, d4_m, d6_m, tool_m [3]}
 //            (the true arm against the model of docs/robot.md), encoder_noise_counts
 //   target:  mounted, inner_corners [cols, rows], square_m, border_m, T_g_t (4x4)
-//   controller: rate_hz, force_ref_n
+//   controller: rate_hz, force_ref_n, force_mode
 //   drives:  quirks [names]: sdo_no_size, fixed_pdo_mapping, tpdo_no_rtr_required (every drive
 //            behaves so; hal/socketcan/fake_drive.hpp)
 //   faults:  [{kind, ...}] with kind one of camera_drop, camera_occlusion (camera, from_s, to_s,
@@ -134,6 +134,7 @@ struct CellScene {
 
   int rate_hz = 250;
   double force_ref_n = 2.0;
+  int force_mode = 0;  // controller.force_mode: "direct" (0) or "impedance" (1), force::ForceMode
 
   hal::DriveQuirks drive_quirks;               // every drive behaves so
 

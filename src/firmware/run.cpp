@@ -107,6 +107,8 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   if (params.find("FORCE_REF_N") >= 0 &&
       params.setByName("FORCE_REF_N", context.force_ref_n, true) != ParamStatus::kOk)
     return fail(kExitBadInput, "controller.force_ref_n: out of the range of the parameter FORCE_REF_N");
+  if (params.find("FORCE_MODE") >= 0 && params.setByName("FORCE_MODE", context.force_mode, true) != ParamStatus::kOk)
+    return fail(kExitBadInput, "controller.force_mode: out of the range of the parameter FORCE_MODE");
   if (params.setByName("LOOP_RATE_HZ", config.rate_hz, true) != ParamStatus::kOk ||
       params.setByName("FORCE_FILTER", config.force.filter, true) != ParamStatus::kOk)
     return fail(kExitBadInput, origin + ": rate_hz or force_sensor.filter out of range");

@@ -60,6 +60,9 @@ struct MissionContext {
   // controller.force_ref_n (and the firmware then sets the parameter FORCE_REF_N, when a
   // mission registered it, to the same value).
   double force_ref_n = 2.0;
+  // The draw mission's law in contact (0 direct, 1 impedance: force::ForceMode); the sim board
+  // sets it from controller.force_mode, the firmware the parameter FORCE_MODE from it.
+  int force_mode = 0;
   std::uint64_t seed = 1;
   std::string scene_name;  // the scene's name for summary.json (empty: the board's name)
   // The cameras' image size (px): the board file's cameras, the scene's rig on the sim board.

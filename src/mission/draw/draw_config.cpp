@@ -10,6 +10,7 @@ const ParamDef kDrawParams[kDrawParamCount] = {
     {"DRAW_KV", ParamType::kFloat, 0.2, 10.0, 1.5, "1/s", "draw mission: K_v of the drawing servo (2.49)", false},
     {"GRASP_KV", ParamType::kFloat, 0.2, 10.0, 2.0, "1/s", "draw mission: K_v of the grasp and transfer servo (2.24)", false},
     {"DRAW_HOLD_S", ParamType::kFloat, 0.1, 30.0, 2.0, "s", "draw mission: longest hold for a lost feature", false},
+    {"FORCE_MODE", ParamType::kInt, 0, 1, 0, "", "draw mission: the law in contact, 0 direct (2.47), 1 impedance", true},
 };
 
 bool DrawParams::attach(ParamTable* table) {

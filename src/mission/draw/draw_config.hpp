@@ -79,8 +79,9 @@ struct DrawConfig {
 DrawConfig defaultDrawConfig();
 
 // Run-time parameters (ParamTable). FORCE_REF_N is set from the scene's
-// controller.force_ref_n (docs/simulator.md).
-enum DrawParam : int { kForceRef, kDrawSpeed, kDrawGain, kGraspGain, kHoldTimeout, kDrawParamCount };
+// controller.force_ref_n, FORCE_MODE (force::ForceMode, boot only) from its controller.force_mode
+// (docs/simulator.md).
+enum DrawParam : int { kForceRef, kDrawSpeed, kDrawGain, kGraspGain, kHoldTimeout, kForceMode, kDrawParamCount };
 extern const ParamDef kDrawParams[kDrawParamCount];
 
 // The mission's parameters in the firmware's table.

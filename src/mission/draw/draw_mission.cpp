@@ -92,6 +92,7 @@ DrawContext DrawMission::context(double t_s) {
 void DrawMission::start(const TickInputs& in) {
   t_s_ = in.t_s;
   arm_.start(in.joints->q_rad, in.dt_s);
+  cfg_.force.mode = static_cast<force::ForceMode>(static_cast<int>(params_.get(kForceMode)));
   contact_.start(cfg_, params_.get(kForceRef), in.dt_s);
   PhaseLimits limits = cfg_.limits;
   limits.hold_timeout_s = params_.get(kHoldTimeout);

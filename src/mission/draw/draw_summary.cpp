@@ -42,6 +42,8 @@ void DrawMission::summarize(nlohmann::json* summary) const {
   // grasp.time_s: from the start of the grasp phase to the gripper's closing.
   s["grasp"]["image_err_px"] = orNull(r.grasp_image_err_px);
   s["grasp"]["time_s"] = r.grasp_closed_s >= 0.0 ? json(r.grasp_closed_s - grasp.start_s) : json(nullptr);
+  s["controller"]["force_mode"] = toString(contact_.running() ? contact_.controller().settings().mode
+                                                              : static_cast<force::ForceMode>(static_cast<int>(params_.get(kForceMode))));
   s["draw"]["force_ref_n"] = contact_.running() ? contact_.controller().settings().force_ref_n : params_.get(kForceRef);
   s["draw"]["time_s"] =
       r.draw_started_s >= 0.0 && r.draw_ended_s >= 0.0 ? json(r.draw_ended_s - r.draw_started_s) : json(nullptr);
