@@ -232,7 +232,13 @@ double ForceController::probeReference() {
 Vec3 ForceController::contactVelocity(const ForceInput& in) {
   const double force_ref = probeReference();
   const Vec2 xy = in.vision_valid ? in.vision_xy_dot : Vec2::Zero();
-  if (s_.mode == ForceMode::kImpedance) {
+  // The touch-down's stiffness probe runs the direct law: the impedance's reference lies
+  // F_r / k_z deep, so it needs the k_z the probe identifies (with the nominal's 400 N/m on a
+  // 150 N/m contact the reference is 8 mm short, and the probe's steps excite the estimate too
+  // little to correct it). The impedance takes over at the probe's end, its rate continuous.
+  if (s_.mode == ForceMode::kImpedance && !probing()) {
+    if (!impedance_active_) startImpedance(in);
+    impedance_active_ = true;
     // The reference path moves with the vision along the estimated board (2.48); the set-point
     // leaves it along the normal by the target impedance's z.
     const Vec3 along = s_.vision_feed_forward ? combinedLaw(0.0, xy, plane_.plane()) : Vec3(xy.x(), xy.y(), 0.0);
@@ -373,7 +379,7 @@ ForceCommand ForceController::step(const ForceInput& in) {
           }
           probed_ = true;
         }
-        if (s_.mode == ForceMode::kImpedance) startImpedance(in);
+        impedance_active_ = false;
         v = contactVelocity(in);
       } else if (phase_ == ContactPhase::kApproach) {
         // Far from the board the pen is surely free: every sample refines the tare.

@@ -194,6 +194,7 @@ class ForceController {
   double impedance_k_ = 0.0, impedance_lag_ = 0.0;
   BoardPlane impedance_plane_;
   double impedance_depth_ = 0.0;
+  bool impedance_active_ = false;  // since this contact's onset (after the probe)
 };
 
 }  // namespace vgfc::force
