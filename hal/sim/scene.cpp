@@ -7,6 +7,7 @@
 
 #include "base/units.hpp"
 #include "cell/thesis_cell.hpp"
+#include "force/force_controller.hpp"
 #include "io/file.hpp"
 #include "io/json.hpp"
 #include "math/pose.hpp"
@@ -262,11 +263,18 @@ void readScene(const Json& root, const std::string& origin, CellScene* s) {
     t.pose("T_g_t", &s->T_g_t);
   }
   if (const Json* j = o.child("controller")) {
-    const Obj c(*j, top / "controller", {"rate_hz", "force_ref_n", "draw_dof"});
+    const Obj c(*j, top / "controller", {"rate_hz", "force_ref_n", "draw_dof", "force_mode"});
     c.integer("rate_hz", &s->rate_hz, 1, 1000);
     c.num("force_ref_n", &s->force_ref_n, 0.0, 50.0);
     c.integer("draw_dof", &s->draw_dof, 3, 6);
     if (s->draw_dof != 3 && s->draw_dof != 6) c.where("draw_dof").fail("expected 3 or 6");
+    if (c.has("force_mode")) {
+      const Json& m = c.at("force_mode");
+      force::ForceMode mode;
+      if (!m.is_string() || !force::fromString(m.get<std::string>().c_str(), &mode))
+        c.where("force_mode").fail("expected \"direct\" or \"impedance\"");
+      s->force_mode = static_cast<int>(mode);
+    }
   }
   if (const Json* j = o.child("drives")) {
     const Obj d(*j, top / "drives", {"quirks"});
@@ -484,7 +492,10 @@ std::string sceneToJson(const CellScene& s) {
                  {"square_m", s.target_square_m},
                  {"border_m", s.target_border_m},
                  {"T_g_t", io::poseToJson(s.T_g_t)}};
-  j["controller"] = {{"rate_hz", s.rate_hz}, {"force_ref_n", s.force_ref_n}, {"draw_dof", s.draw_dof}};
+  j["controller"] = {{"rate_hz", s.rate_hz},
+                     {"force_ref_n", s.force_ref_n},
+                     {"draw_dof", s.draw_dof},
+                     {"force_mode", force::toString(static_cast<force::ForceMode>(s.force_mode))}};
   Json quirks = Json::array();
   if (s.drive_quirks.sdo_no_size) quirks.push_back("sdo_no_size");
   if (s.drive_quirks.fixed_pdo_mapping) quirks.push_back("fixed_pdo_mapping");

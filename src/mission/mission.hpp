@@ -64,6 +64,10 @@ struct MissionContext {
   // the sim board (the firmware sets the parameter DRAW_6DOF from it); 0: the parameter's own
   // value (its default, or the board file's params).
   int draw_dof = 0;
+  // The draw mission's law in contact (0 direct, 1 impedance: force::ForceMode); the sim board
+  // sets it from controller.force_mode, the firmware the parameter FORCE_MODE from it; -1: the
+  // parameter's own value (its default, or the board file's params).
+  int force_mode = -1;
   std::uint64_t seed = 1;
   std::string scene_name;  // the scene's name for summary.json (empty: the board's name)
   // The cameras' image size (px): the board file's cameras, the scene's rig on the sim board.

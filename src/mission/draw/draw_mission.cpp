@@ -109,6 +109,7 @@ void DrawMission::start(const TickInputs& in) {
   rig_ = start_rig_;
   online_.start();
   arm_.start(in.joints->q_rad, in.dt_s);
+  cfg_.force.mode = static_cast<force::ForceMode>(static_cast<int>(params_.get(kForceMode)));
   contact_.start(cfg_, params_.get(kForceRef), in.dt_s);
   PhaseLimits limits = cfg_.limits;
   limits.hold_timeout_s = params_.get(kHoldTimeout);

@@ -53,6 +53,8 @@ void DrawMission::summarize(nlohmann::json* summary) const {
   s["controller"]["servo_rate_hz"] = rate_hz_;
   s["controller"]["force_rate_hz"] = rate_hz_;
   s["controller"]["draw_dof"] = drawDof(params_);  // the run's settings beside its results
+  s["controller"]["force_mode"] = toString(contact_.running() ? contact_.controller().settings().mode
+                                                              : static_cast<force::ForceMode>(static_cast<int>(params_.get(kForceMode))));
   s["draw"]["force_ref_n"] = contact_.running() ? contact_.controller().settings().force_ref_n : params_.get(kForceRef);
   s["draw"]["time_s"] =
       r.draw_started_s >= 0.0 && r.draw_ended_s >= 0.0 ? json(r.draw_ended_s - r.draw_started_s) : json(nullptr);
