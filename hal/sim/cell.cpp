@@ -438,9 +438,9 @@ void SimCell::poseBodies() {
   render_scene_.setBodyPose(pen_body_, T_b_p_);
 }
 
-void SimCell::renderNow(int k, std::uint64_t seed, MutableGrayView out, double t_s) {
+void SimCell::renderNow(int k, std::uint64_t seed, MutableGrayView out) {
   poseBodies();
-  renderers_[static_cast<std::size_t>(k)]->render(render_scene_, trueCameraPose(scene_, k, t_s), sensor_[static_cast<std::size_t>(k)], seed,
+  renderers_[static_cast<std::size_t>(k)]->render(render_scene_, scene_.rig.T_c_b(k), sensor_[static_cast<std::size_t>(k)], seed,
                                                      out);
 }
 
@@ -454,7 +454,7 @@ void SimCell::captureFrames(hal::TimeNs t_ns) {
       SimCamera* cam = dev_.cameras[i];
       if (cam == nullptr || windowActive(FaultKind::kCameraDrop, t_s, k + 1)) continue;  // lost on the way
       const MutableGrayView out = cam->renderTarget();
-      renderNow(k, frameSeed(seed_, k, n), out, t_s);
+      renderNow(k, frameSeed(seed_, k, n), out);
       const FaultSpec* occ = nullptr;
       if (windowActive(FaultKind::kCameraOcclusion, t_s, k + 1, &occ)) {
         // Something grey and unlit (a sleeve) in front of the lens.

@@ -166,9 +166,8 @@ class SimCell : public hal::World {
   Vec2 boardToBase(const Vec2& uv) const;
   Vec2 baseToBoard(const Vec2& xy) const;
   const Scene& renderScene() const { return render_scene_; }
-  // Renders what camera k sees now (noise from `seed`; the camera where it truly is at t_s:
-  // camera_bump faults), for tests.
-  void renderNow(int k, std::uint64_t seed, MutableGrayView out, double t_s = 0.0);
+  // Renders what camera k sees now (noise from `seed`), for tests.
+  void renderNow(int k, std::uint64_t seed, MutableGrayView out);
 
  private:
   void buildScene();

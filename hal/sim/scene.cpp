@@ -73,7 +73,6 @@ enum FaultKey : unsigned {
   kKeyJoint = 1u << 6,     // joint
   kKeyEmcy = 1u << 7,      // emcy_code
   kKeyDuration = 1u << 8,  // duration_s
-  kKeyBump = 1u << 9,      // rot_deg, shift_m
 };
 // Indexed by FaultKind.
 constexpr unsigned kFaultKeys[] = {
@@ -87,7 +86,6 @@ constexpr unsigned kFaultKeys[] = {
     kKeyInstant | kKeyDuration,          // controller_stall
     kKeyWindow,                          // jr3_frozen
     kKeyInstant,                         // relay_stuck
-    kKeyCamera | kKeyInstant | kKeyBump, // camera_bump
 };
 static_assert(std::size(kFaultKeys) == static_cast<std::size_t>(kFaultKindCount), "one key set per fault kind");
 
@@ -121,10 +119,6 @@ void readFault(const Json& j, const JsonWhere& where, FaultSpec* f) {
   if (keys & kKeyJoint) allowed[n++] = "joint";
   if (keys & kKeyEmcy) allowed[n++] = "emcy_code";
   if (keys & kKeyDuration) allowed[n++] = "duration_s";
-  if (keys & kKeyBump) {
-    allowed[n++] = "rot_deg";
-    allowed[n++] = "shift_m";
-  }
   const Obj o(j, where, allowed.data(), n);
   const auto need = [&](const char* key, const char* what) {
     if (!o.has(key)) where.fail("a " + kind + " fault needs " + what);
@@ -158,11 +152,6 @@ void readFault(const Json& j, const JsonWhere& where, FaultSpec* f) {
   if (keys & kKeyDuration) {
     need("duration_s", "duration_s");
     o.num("duration_s", &f->duration_s, 0.001, 3600.0);
-  }
-  if (keys & kKeyBump) {
-    if (!o.has("rot_deg") && !o.has("shift_m")) where.fail("a " + kind + " fault needs rot_deg [3] or shift_m [3]");
-    o.vec<3>("rot_deg", &f->rot_deg, -10.0, 10.0);
-    o.vec<3>("shift_m", &f->shift_m, -0.1, 0.1);
   }
 }
 
@@ -371,10 +360,6 @@ Json faultToJson(const FaultSpec& f) {
   if (keys & kKeyJoint) j["joint"] = f.joint;
   if (keys & kKeyEmcy) j["emcy_code"] = f.emcy_code;
   if (keys & kKeyDuration) j["duration_s"] = f.duration_s;
-  if (keys & kKeyBump) {
-    j["rot_deg"] = {f.rot_deg.x(), f.rot_deg.y(), f.rot_deg.z()};
-    j["shift_m"] = {f.shift_m.x(), f.shift_m.y(), f.shift_m.z()};
-  }
   return j;
 }
 
@@ -525,14 +510,5 @@ Irb2000Geometry trueGeometry(const LinkErrors& e, const Irb2000Geometry& nominal
 }
 
 Pose holderPose(const CellScene& scene) { return cell::holderOnTable(scene.pen_xy_m, scene.pen_yaw_rad); }
-
-Pose trueCameraPose(const CellScene& scene, int k, double t_s) {
-  Pose t_b_c = scene.rig.T_c_b(k).inverse();
-  for (const FaultSpec& f : scene.faults) {
-    if (f.kind != FaultKind::kCameraBump || f.camera != k + 1 || t_s < f.t_s) continue;
-    t_b_c = t_b_c * makePose(rotationFromEulerXYZ(f.rot_deg * kRadPerDeg), f.shift_m);
-  }
-  return t_b_c.inverse();
-}
 
 }  // namespace vgfc::sim

@@ -28,8 +28,7 @@
 //            rect_px for an occlusion), force_spike (from_s, to_s, force_n [3]), wrench_nan
 //            (from_s, to_s), can_lost_frames (t_s, count), drive_fault (t_s, joint, emcy_code),
 //            heartbeat_lost (t_s, joint), controller_stall (t_s, duration_s), jr3_frozen
-//            (from_s, to_s), relay_stuck (t_s), camera_bump (camera, t_s, rot_deg [3], shift_m [3]).
-//            Times are simulated seconds from boot.
+//            (from_s, to_s), relay_stuck (t_s). Times are simulated seconds from boot.
 #pragma once
 
 #include <array>
@@ -56,8 +55,7 @@ namespace vgfc::sim {
   X(kHeartbeatLost, "heartbeat_lost") /* drive `joint` stops its heartbeat at t */                                          \
   X(kControllerStall, "controller_stall") /* the loop sends nothing for duration_s from t (hung); world and drives go on */ \
   X(kJr3Frozen, "jr3_frozen") /* the JR3 DSP stops in [from, to): counter and registers stand */                            \
-  X(kRelayStuck, "relay_stuck") /* from t the safety relay's contacts stay closed whatever its input does */            \
-  X(kCameraBump, "camera_bump") /* at t the camera's true pose jumps by rot_deg, shift_m (in its own frame) and stays */
+  X(kRelayStuck, "relay_stuck") /* from t the safety relay's contacts stay closed whatever its input does */
 VGFC_NAMED_ENUM(FaultKind, std::uint8_t, VGFC_SIM_FAULT_KIND)
 
 struct FaultSpec {
@@ -72,8 +70,6 @@ struct FaultSpec {
   int joint = 1;            // 1..6
   int emcy_code = 0x7300;   // CiA 301 error code (0x7300: sensor)
   double duration_s = 0.0;  // controller_stall
-  Vec3 rot_deg = Vec3::Zero();  // camera_bump: the turn about the camera's x, y, z (XYZ Euler, deg)
-  Vec3 shift_m = Vec3::Zero();  // ... and the shift along them (m)
 };
 
 // The true arm's kinematic parameters minus the model's (robot/irb2000.hpp Irb2000Geometry,
@@ -173,8 +169,5 @@ std::string sceneToJson(const CellScene& scene);
 // Where the pen's holder stands (frame o of cell::holderOnTable) and whether it overlaps the
 // board's rectangle (an error: the holder stands on the table).
 Pose holderPose(const CellScene& scene);
-// The true pose of camera k (0, 1) at t_s, base -> camera: the rig's T_c_b(k) moved by every
-// camera_bump of that camera at or before t_s (T_b_c' = T_b_c [Rxyz(rot_deg), shift_m]).
-Pose trueCameraPose(const CellScene& scene, int k, double t_s);
 
 }  // namespace vgfc::sim

@@ -11,8 +11,6 @@
 #include "io/error.hpp"
 #include "io/file.hpp"
 #include "io/pgm.hpp"
-#include "math/pose.hpp"
-#include "math/rotation.hpp"
 
 namespace vgfc::sim {
 namespace {
@@ -33,41 +31,6 @@ bool readTriple(const json& j, Vec3* out) {
     (*out)[static_cast<int>(i)] = j[i].get<double>();
   }
   return out->allFinite();
-}
-
-bool readPose(const json& j, Pose* out) {
-  if (!j.is_array() || j.size() != 4) return false;
-  Mat4 m;
-  for (std::size_t r = 0; r < 4; ++r) {
-    if (!j[r].is_array() || j[r].size() != 4) return false;
-    for (std::size_t c = 0; c < 4; ++c) {
-      if (!j[r][c].is_number()) return false;
-      m(static_cast<int>(r), static_cast<int>(c)) = j[r][c].get<double>();
-    }
-  }
-  return m.allFinite() && poseFromMatrix(m, out, 1e-4);
-}
-
-// The on-line calibration (calib.online, written by the draw mission): its final T_c1_b against
-// where camera 1 truly is at the end of the run, and the instant of the first camera bump on
-// the telemetry's clock.
-void summarizeOnline(const CellScene& scene, const TruthLog& t, json* s) {
-  if (!s->contains("calib") || !(*s)["calib"].contains("online")) return;
-  json& online = (*s)["calib"]["online"];
-  Pose est;
-  if (online.contains("T_c1_b") && readPose(online["T_c1_b"], &est)) {
-    const Pose truth = trueCameraPose(scene, 0, std::numeric_limits<double>::infinity());
-    const PoseDistance d = poseDistance(est, truth);
-    online["T_c1_b_err"] = {{"mm", d.translation_m * 1e3}, {"deg", d.rotation_rad * kDegPerRad}};
-  } else {
-    online["T_c1_b_err"] = nullptr;
-  }
-  online["bump_true_s"] = nullptr;
-  for (const FaultSpec& f : scene.faults)
-    if (f.kind == FaultKind::kCameraBump) {
-      online["bump_true_s"] = f.t_s - std::max(0.0, t.first_tick_s);
-      break;
-    }
 }
 
 }  // namespace
@@ -188,7 +151,6 @@ void summarizeTruth(const SimCell& cell, json* summary) {
     plane["offset_world_err_mm"] = nullptr;
     plane["arm_model_offset_mm"] = nullptr;
   }
-  summarizeOnline(scene, t, &s);
 }
 
 bool writeTrueForce(const SimCell& cell, const std::string& path, std::string* error) {

@@ -29,9 +29,6 @@ const char* help() {
          "Options:\n"
          "  --mission NAME          the mission: draw (the default), calibrate or hold\n"
          "  --calib FILE            the rig's calibration (calib.json from vgfc-calibrate)\n"
-         "  --calib-rough           simulated cell: the draw mission starts from the rig off by\n"
-         "                          2 deg and 2 cm per camera (drawn from the seed) and calibrates\n"
-         "                          itself on line from the gripper's dots before it grasps\n"
          "  --out DIR               write telemetry.csv, summary.json and the fault records into DIR\n"
          "  --board FILE            the board file to use instead of the built-in one\n"
          "  --param NAME=VALUE      set a parameter at boot, after the board file (repeatable)\n"
@@ -79,8 +76,6 @@ bool parseOptions(int argc, const char* const* argv, Options* out, std::string* 
       if (!value(&i, "--scene", &o.scene_path)) return false;
     } else if (a == "--calib") {
       if (!value(&i, "--calib", &o.calib_path)) return false;
-    } else if (a == "--calib-rough") {
-      o.calib_rough = true;
     } else if (a == "--out") {
       if (!value(&i, "--out", &o.out_dir)) return false;
     } else if (a == "--record") {

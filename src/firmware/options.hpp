@@ -20,7 +20,6 @@ struct Options {
   std::string mission;  // empty: the default mission
   std::string scene_path;
   std::string calib_path;
-  bool calib_rough = false;  // simulated cell: the draw mission starts from a rough rig
   std::string out_dir;
   std::string record_dir;
   std::uint64_t seed = 1;

@@ -95,9 +95,6 @@ int runFirmware(int argc, const char* const* argv, const BoardOps& board) {
   context.limits = &config.limits;
   context.seed = options.seed;
   context.calib_path = options.calib_path;
-  context.calib_rough = options.calib_rough;
-  if (options.calib_rough && board.simulation == nullptr)
-    return fail(kExitBadInput, "--calib-rough: only on the simulated cell (a real cell starts from its calibration)");
   context.scene_path = options.scene_path;
   context.out_dir = options.out_dir;
   if (board.simulation != nullptr) {

@@ -75,7 +75,6 @@ struct MissionContext {
   int image_width = 0, image_height = 0;
   double camera_fps = 0.0;  // their nominal frame rate (the rate of new features); 0: not known
   std::string calib_path;
-  bool calib_rough = false;  // --calib-rough: start from the rig off by 2 deg / 2 cm (seeded)
   std::string scene_path;
   std::string out_dir;
 };

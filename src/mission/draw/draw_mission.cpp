@@ -41,11 +41,6 @@ bool DrawMission::init(const MissionContext& context, std::string* error) {
                  "not a calibration of this cell\n");
     calib_source_ = "nominal";
   }
-  calib_rough_ = context.calib_rough;
-  if (calib_rough_) {
-    rig = roughRig(rig, context.seed);
-    calib_source_ += " (rough: 2 deg, 2 cm)";
-  }
   return initWith(context, rig, defaultDrawConfig(), error);
 }
 
@@ -57,7 +52,6 @@ bool DrawMission::initWith(const MissionContext& context, const StereoRig& rig, 
   }
   cfg_ = config;
   rig_ = rig;
-  start_rig_ = rig;
   arm_.configure(context.robot, *context.limits);
   if (!params_.attach(context.params)) {
     *error = "draw mission: the parameter table refused its parameters (FORCE_REF_N ...)";
@@ -87,7 +81,6 @@ bool DrawMission::initWith(const MissionContext& context, const StereoRig& rig, 
     }
   }
   tracks_.configure(cfg_.dot_tracking, cfg_.band_tracking);
-  online_.configure(rig_, tool_.gripperDots(), cfg_.dot_tracking.blob, calib_rough_);
   machine_.configure(cfg_.limits);
   out_dir_ = context.out_dir;
   if (!records_.acquire_view.init(rig_.width, rig_.height)) {
@@ -106,8 +99,6 @@ DrawContext DrawMission::context(double t_s) {
 
 void DrawMission::start(const TickInputs& in) {
   t_s_ = in.t_s;
-  rig_ = start_rig_;
-  online_.start();
   arm_.start(in.joints->q_rad, in.dt_s);
   cfg_.force.mode = static_cast<force::ForceMode>(static_cast<int>(params_.get(kForceMode)));
   contact_.start(cfg_, params_.get(kForceRef), in.dt_s);
@@ -122,16 +113,6 @@ void DrawMission::start(const TickInputs& in) {
   drawing_.reset();
   view_ = ServoView{};
   stopped_ = false;
-  online_hold_ = false;
-  if (calib_rough_) {
-    // The arm shows the gripper's dots to the cameras first; the phases start after it.
-    const char* why = "";
-    if (self_cal_.start(rig_, tool_.gripperDots(), arm_, in.t_s, &why)) return;
-    machine_.start(in.t_s);
-    machine_.fail(in.t_s, why);
-    seen_changes_ = machine_.changes();
-    return;
-  }
   machine_.start(in.t_s);
   seen_changes_ = machine_.changes();
   DrawContext c = context(in.t_s);
@@ -192,36 +173,9 @@ void DrawMission::syncPhase(double t_s) {
 void DrawMission::step(const TickInputs& in, MissionOutput* out) {
   t_s_ = in.t_s;
   arm_.sense(in.joints->q_rad, in.dt_s);
-  online_.sense(in.t_s, arm_.pose());
   view_.points = 0;
   view_.screw.setZero();
   frames_.take(in);
-  online_.process(frames_, &rig_);  // the gripper's dots in every frame: the rig on line
-  // A camera that may have moved: no in-plane motion (as for a lost feature) until it is known.
-  if (online_.suspect() && machine_.running() && !machine_.holding()) {
-    machine_.hold(in.t_s, "a camera moved");
-    online_hold_ = true;
-  } else if (online_hold_ && !online_.suspect()) {
-    machine_.resume(in.t_s);
-    online_hold_ = false;
-  }
-  if (calib_rough_ && self_cal_.stage() != SelfCalibration::Stage::kDone &&
-      self_cal_.stage() != SelfCalibration::Stage::kFailed && !stopped_) {
-    if (self_cal_.step(arm_, online_, in.t_s) == SelfCalibration::Stage::kDone) {
-      rig_ = online_.estimator().rig();  // the survey sees the scene through the calibrated rig
-      online_.freeze();
-      machine_.start(in.t_s);
-      seen_changes_ = machine_.changes();
-      DrawContext c = context(in.t_s);
-      beginPhase(DrawPhase::kAcquire, c);
-    }
-    out->q_cmd_rad = arm_.command();
-    out->gripper_closed = arm_.gripperClosed();
-    out->phase = toString(DrawPhase::kAcquire);
-    out->state = MissionState::kRunning;
-    writeChannels(out);
-    return;
-  }
   tracks_.process(frames_);
   // A timed-out acquisition says what it was still looking for.
   machine_.tick(in.t_s, machine_.phase() == DrawPhase::kAcquire ? records_.note.text : nullptr);

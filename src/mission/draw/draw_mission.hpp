@@ -34,12 +34,10 @@
 #include "mission/draw/feature_tracks.hpp"
 #include "mission/draw/grasp_phase.hpp"
 #include "mission/draw/line_phase.hpp"
-#include "mission/draw/online_calib.hpp"
 #include "mission/draw/phase_context.hpp"
 #include "mission/draw/phases.hpp"
 #include "mission/draw/records.hpp"
 #include "mission/draw/scene_survey.hpp"
-#include "mission/draw/self_calibration.hpp"
 #include "mission/draw/tool_view.hpp"
 #include "mission/draw/transfer_phase.hpp"
 #include "mission/mission.hpp"
@@ -94,8 +92,6 @@ class DrawMission : public Mission {
   const Scene& scene() const { return survey_.scene(); }
   const AcquirePhase& acquirePhase() const { return acquire_; }
   const AcquireView& acquireView() const { return records_.acquire_view; }
-  const OnlineCalib& onlineCalib() const { return online_; }
-  const SelfCalibration& selfCalibration() const { return self_cal_; }
 
  private:
   DrawContext context(double t_s);
@@ -109,7 +105,6 @@ class DrawMission : public Mission {
   DrawConfig cfg_;
   double rate_hz_ = 0.0;  // the loop's rate the mission was set up for
   StereoRig rig_;
-  StereoRig start_rig_;  // the calibration read at init (rig_ may follow the on-line estimate)
   std::string calib_source_ = "none";
   DrawParams params_;
   ToolView tool_;
@@ -123,10 +118,6 @@ class DrawMission : public Mission {
   SceneSurvey survey_;
   ContactControl contact_;
   DrawRecords records_;
-  OnlineCalib online_;
-  bool online_hold_ = false;   // the mission holds while a camera may have moved
-  bool calib_rough_ = false;   // --calib-rough: the self-calibration runs before the phases
-  SelfCalibration self_cal_;
   ServoView view_;
   double t_s_ = 0.0;
   bool stopped_ = false;  // by the firmware

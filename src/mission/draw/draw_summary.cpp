@@ -35,12 +35,6 @@ nlohmann::json orNull(double v) { return v >= 0.0 ? nlohmann::json(v) : nlohmann
 }  // namespace
 
 void DrawMission::summarize(nlohmann::json* summary) const {
-  online_.summarize(summary);  // calib.online (docs/mission.md)
-  if (calib_rough_)
-    (*summary)["calib"]["online"]["self_calibration"] = {{"poses_planned", self_cal_.poses()},
-                                                         {"poses_visited", self_cal_.visited()},
-                                                         {"start_s", self_cal_.startS()},
-                                                         {"end_s", self_cal_.endS()}};
   using nlohmann::json;
   json& s = *summary;
   const DrawRecords& r = records_;
