@@ -168,8 +168,10 @@ TEST(BoardDots, TooManyTooFewSteepAndBadInput) {
   one.add(onPlane(1.0, 0.0), rng);
   EXPECT_EQ(findBoardDots(rig(), one.l1, one.l2, nullptr, nullptr, nullptr, 0, BoardDotParams{}, 2, &d),
             BoardDotStatus::kTooFew);
-  // Three dots on a plane tilted 25 deg: not a board lying on the table.
-  const Vec3 steep(std::tan(25.0 * kRadPerDeg), 0.0, 1.19 - std::tan(25.0 * kRadPerDeg) * 1.05);
+  // Three dots on a plane 10 deg steeper than the steepest board the survey takes: not a board
+  // lying on the table.
+  const double tilt = BoardDotParams{}.max_tilt_rad + 10.0 * kRadPerDeg;
+  const Vec3 steep(std::tan(tilt), 0.0, 1.19 - std::tan(tilt) * 1.05);
   Views s;
   s.add(onPlane(1.0, -0.05, steep), rng);
   s.add(onPlane(1.1, 0.05, steep), rng);
